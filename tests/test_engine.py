@@ -17,6 +17,8 @@ from railquake_cli.study.config import load_study
 from railquake_cli.study.engine import (
     Conditioning,
     RunOptions,
+    as_stored,
+    condition_motion,
     condition_track,
     run_study,
 )
@@ -97,14 +99,22 @@ def test_tiny_study_results(tiny_run):
         assert res.max_qp_at_limit[idx] == hist[hist[:, 0] == safe.max(), 1][0]
 
 
-def test_measures_and_track_accel_are_the_limit_runs(tiny_run):
-    """The stored acceleration is the limit run's (conditioned), and the measures are its."""
+def test_measures_and_track_motion_are_the_limit_runs(tiny_run):
+    """The stored track motion is the limit run's whole record (conditioned, float32), and the
+    measures are its, with PV and PD from the stored velocity and displacement."""
     study, _, path = tiny_run
     res = read_results(path)
     cond = Conditioning.from_config(study.config.measures)
     for i, j, k in [(0, 0, 0), (1, 1, 1)]:
-        accel, dt = res.track_accel(i, j, k)
-        values = intensity_measures(accel, dt, res.periods_s[k], study.measure_options)
+        accel, vel, disp, dt = res.track_motion(i, j, k)
+        values = intensity_measures(
+            accel,
+            dt,
+            res.periods_s[k],
+            study.measure_options,
+            velocity_mps=vel,
+            displacement_m=disp,
+        )
         np.testing.assert_array_equal(
             [values[m] for m in res.measures], res.measure_values[i, j, k]
         )
@@ -114,9 +124,16 @@ def test_measures_and_track_accel_are_the_limit_runs(tiny_run):
         )
         run = case.run(res.limit_pga_g[i, j, k])
         assert run.max_qp == res.max_qp_at_limit[i, j, k] and not run.criterion_exceeded
-        again, dt2 = condition_track(run.track_accel_mps2, run.track_dt_s, cond)
-        np.testing.assert_array_equal(again, accel)
+        tr = case.track_record(run)
+        (again, vel2, disp2), dt2 = condition_motion(
+            (tr.accel_mps2, tr.velocity_mps, tr.displacement_m), tr.dt_s, cond
+        )
+        np.testing.assert_array_equal(as_stored(again), accel)
+        np.testing.assert_array_equal(as_stored(vel2), vel)
+        np.testing.assert_array_equal(as_stored(disp2), disp)
         assert dt2 == dt == run.track_dt_s
+        # the whole record from its first sample plus the default 8 s tail
+        assert accel.size == round(((rec.accel_g.size - 1) * rec.dt_s + 8.0) / dt) + 1
         # the track output step is the record's dt or an integer fraction of it, <= 5 ms
         ratio = rec.dt_s / dt
         assert dt <= 0.005 + 1e-12 and abs(ratio - round(ratio)) < 1e-9

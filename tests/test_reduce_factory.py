@@ -186,7 +186,7 @@ def build_consistent_results(path: Path) -> Path:
     does, each record's raw track acceleration is conditioned (20 Hz low-pass of the stored
     study YAML), stored, and measured with the study's MeasureOptions."""
     from railquake_cli.study.config import parse_study
-    from railquake_cli.study.engine import Conditioning, condition_track
+    from railquake_cli.study.engine import Conditioning, as_stored, condition_track
 
     study = parse_study(CONSISTENT_YAML, resolve_records=False)
     m = study.config.measures
@@ -200,6 +200,7 @@ def build_consistent_results(path: Path) -> Path:
             raw = raw_track_accel(j, k)
             for r, s in enumerate(CONSISTENT_SCALES):
                 accel, _ = condition_track(s * raw, TRACK_DT_S, cond)
+                accel = as_stored(accel)  # measured as stored (float32), as the engine does
                 w.write_case(
                     r,
                     j,
@@ -232,6 +233,7 @@ def test_consistent_results_read_back(tmp_path):
     res = read_results(build_consistent_results(tmp_path / "consistent.h5"))
     accel, dt = res.track_accel(2, 1, 0)
     # the filter is linear: conditioning 2 x raw = 2 x conditioning raw (to round-off)
-    np.testing.assert_allclose(accel, 2.0 * base_track_accel(1, 0), rtol=1e-12, atol=1e-12)
+    # (stored as float32: equal to float32 round-off)
+    np.testing.assert_allclose(accel, 2.0 * base_track_accel(1, 0), rtol=1e-6, atol=1e-6)
     assert dt == TRACK_DT_S
     assert res.study_yaml == CONSISTENT_YAML

@@ -90,22 +90,35 @@ def test_track_check_round_trip_on_real_results(runner, tiny, tmp_path):
             "0.5",
             "-o",
             str(out),
+            "--velocity",
+            str(tmp_path / "governing.VT2"),
+            "--displacement",
+            str(tmp_path / "governing.DT2"),
         ],
     )
     assert info["measures"][measure] == pytest.approx(lim["limits"]["300"], rel=1e-15)
-    args = ["check", str(out), "--period", "0.5", "--speed", "300", "--results", str(tiny)]
+    vd = ["--velocity", str(tmp_path / "governing.VT2")]
+    vd += ["--displacement", str(tmp_path / "governing.DT2")]
+    args = ["check", str(out), "--period", "0.5", "--speed", "300", "--results", str(tiny)] + vd
     doc = _json(runner, args + ["--fail-on-exceed"])
     assert doc["measure"] == measure
     assert doc["value"] == pytest.approx(info["measures"][measure], rel=1e-12)
     assert doc["ratio"] == pytest.approx(1.0, abs=1e-9) and doc["exceeded"] is False
-    # every stored measure is reproduced from the exported file
+    # every stored measure is reproduced from the exported files (issue 8: to 1e-6)
+    bare = args[: -len(vd)]
     for name, stored in info["measures"].items():
         d = _json(runner, args + ["--measure", name])
         assert d["value"] == pytest.approx(stored, rel=1e-10, abs=1e-15), name
+        if name in ("PV", "PD"):
+            # the acceleration alone, integrated from rest: close, not exact (box-averaged
+            # samples integrated by the trapezoidal rule)
+            d = _json(runner, bare + ["--measure", name])
+            assert d["value"] == pytest.approx(stored, rel=0.01), name
+            assert d["velocity_displacement"] == "integrated from rest"
     rec = read_at2(out)
     up = tmp_path / "up.AT2"
     write_at2(up, 1.02 * rec.accel_g, rec.meta.dt_s, title=rec.meta.title)
-    result = runner.invoke(cli, ["check", str(up)] + args[2:] + ["--fail-on-exceed"])
+    result = runner.invoke(cli, ["check", str(up)] + bare[2:] + ["--fail-on-exceed"])
     assert result.exit_code == 3, result.output
 
 

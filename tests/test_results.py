@@ -14,6 +14,7 @@ import pytest
 
 from railquake_cli.errors import ResultsError
 from railquake_cli.records import RecordMeta
+from railquake_cli.study.engine import as_stored
 from railquake_cli.study.results import (
     CASE_CENSORED,
     CASE_DONE,
@@ -116,7 +117,7 @@ def test_round_trip_values_units_and_scales(tmp_path):
         assert res.max_qp_at_limit[idx] == c.max_qp_at_limit
         np.testing.assert_array_equal(res.measure_values[idx], [c.measures[m] for m in MEASURES])
         acc, dt = res.track_accel(*idx)
-        np.testing.assert_array_equal(acc, c.track_accel_mps2)
+        np.testing.assert_array_equal(acc, as_stored(c.track_accel_mps2))
         assert dt == c.track_dt_s or (np.isnan(dt) and np.isnan(c.track_dt_s))
         np.testing.assert_array_equal(res.history(*idx), c.history)
     assert np.all(np.isnan(res.limit_pga_g[res.state == CASE_PENDING]))
@@ -200,7 +201,7 @@ def test_killed_writer_leaves_readable_file_and_resume_rebuilds(tmp_path, kill_a
         idx = np.unravel_index(n, res.shape)
         c = _case(100 + n, n_acc=3000 + 97 * n)
         assert res.limit_pga_g[idx] == c.limit_pga_g
-        np.testing.assert_array_equal(res.track_accel(*idx)[0], c.track_accel_mps2)
+        np.testing.assert_array_equal(res.track_accel(*idx)[0], as_stored(c.track_accel_mps2))
     w = ResultsWriter.resume(path, command_line="resume")
     w.close()
     with h5py.File(path, "r") as f:  # rebuilt: a plain HDF5 file again

@@ -250,7 +250,7 @@ def test_track_export_round_trip_and_verdicts(runner, consistent, tmp_path):
     )
     assert info["npts"] == 600 and info["dt_s"] == TRACK_DT_S
     rec = read_at2(out)
-    np.testing.assert_allclose(rec.accel_g * G_MPS2, base_track_accel(1, 1), rtol=1e-14, atol=0)
+    np.testing.assert_allclose(rec.accel_g * G_MPS2, base_track_accel(1, 1), rtol=1e-6, atol=1e-6)
     # REC0 gives every minimum: the check reproduces the stored measure, ratio 1, not exceeded
     args = ["check", str(out), "--period", "0.7", "--speed", "300", "--results", str(consistent)]
     doc = run_json(runner, args + ["--fail-on-exceed"])
@@ -402,8 +402,9 @@ def test_check_conditions_raw_records_as_the_study(runner, consistent, tmp_path)
         stored = _stored(consistent, "REC0", 1, 1, m)
         d1 = run_json(runner, ["check", str(p_si), "--units", "m/s2", "--measure", m] + common)
         d2 = run_json(runner, ["check", str(p_g), "--units", "g", "--measure", m] + common)
-        assert d1["value"] == pytest.approx(stored, rel=1e-9)
-        assert d2["value"] == pytest.approx(stored, rel=1e-9)
+        # the stored measures are of the float32-stored record: equal to float32 round-off
+        assert d1["value"] == pytest.approx(stored, rel=1e-6)
+        assert d2["value"] == pytest.approx(stored, rel=1e-6)
         assert not d1["exceeded"] and not d2["exceeded"]
     # without the low-pass the 30 Hz content stays in the peak acceleration
     d = run_json(

@@ -180,23 +180,27 @@ def drive_kernel(
     bgeo = np.array([bridge.span_m, p_b.track_offset_m, p_b.rail_height_m])
     limits = np.array([np.inf, np.inf, np.inf])
     fn = integrator.run_kernel_numba if kernel == "numba" else integrator.run_kernel_numpy
+    tacc, tvel, tdisp, tw = (np.zeros(ns) for _ in range(4))
+    u0 = np.ascontiguousarray(vehicle.U0[None, :], dtype=np.float64)
+    nm = bridge.omega_rps.size
     stats = fn(
-        int(n_steps), float(dt_s), theta, 0, 1, 1, ag,
+        int(n_steps), float(dt_s), theta, 0, 1, 1, ag, np.zeros(ns), np.zeros(ns),
         np.ascontiguousarray(np.diag(vehicle.M)), np.ascontiguousarray(vehicle.C), khat_inv,
         np.ascontiguousarray(vehicle.ws_dofs, dtype=np.int64),
         np.ascontiguousarray(vehicle.lat_mass, dtype=np.float64),
         np.ascontiguousarray(vehicle.Fgrav, dtype=np.float64),
         np.array([float(x0_m)]), np.ascontiguousarray(vehicle.ws_x, dtype=np.float64),
-        float(speed_mps), np.ascontiguousarray(vehicle.U0[None, :], dtype=np.float64),
+        float(speed_mps), u0, np.zeros_like(u0),
         int(vehicle.probe_dof), np.ascontiguousarray(cp, dtype=np.float64),
         int(bridge.n_spans), bgeo, bridge.omega_rps, bridge.zeta, bridge.gamma,
         np.ascontiguousarray(bridge.lat_phi), int(bridge.n_lat_modes), int(bridge.n_lat_local),
         int(bridge.vert_offset), int(bridge.n_vert), bridge.vert_scale, int(bridge.tors_offset),
         int(bridge.n_tors), bridge.tors_scale, np.ascontiguousarray(obs, dtype=np.float64),
-        irr, 0.0, float(irregularity_dx_m),
+        np.zeros(nm), np.zeros(nm), irr, 0.0, float(irregularity_dx_m),
         limits, 1, False, float(sol.tolerance_N), int(sol.max_iterations), float(sol.divergence_m),
-        track, True, hq, hp, hdy, hbody,
+        0, 0, tacc, tvel, tdisp, tw, np.zeros((3, nm)), ns, True, hq, hp, hdy, hbody,
     )  # fmt: skip
+    track = tacc / np.where(tw > 0, tw, 1.0)
     return KernelOutput(stats=stats, track=track, Q=hq, P=hp, dy=hdy, probe_accel=hbody[:, 0])
 
 

@@ -28,13 +28,14 @@ from railquake_cli.cli.output import (
 from railquake_cli.errors import InputError, RecordError, ResultsError
 
 if TYPE_CHECKING:
+    from railquake_cli.records import SeriesKind
     from railquake_cli.reduce import Band, LimitsAtPeriod, StudyReduction
     from railquake_cli.study.results import StudyResults
 
 RANK_EXAMPLE = "\b\nExample:\n  rq rank results.h5\n  rq rank results.h5 --speed 300 --json\n  rq rank results.h5 --csv > cov.csv"
 LIMITS_EXAMPLE = "\b\nExample:\n  rq limits --period 0.7 --results results.h5\n  rq limits --period 0.8 --speed 350 --json\n  rq limits --period 1.5 --measure PD --markdown > limits.md"
 CHECK_EXAMPLE = "\b\nExample:\n  rq check bridge_track.AT2 --period 0.7 --speed 350 --results results.h5\n  rq check deck.csv --units m/s2 --period 0.8 --speed 300 --fail-on-exceed --json"
-TRACK_EXAMPLE = "\b\nExample:\n  rq track results.h5 --record RSN953_a --speed 300 --period 0.7 -o track.AT2\n  rq check track.AT2 --period 0.7 --speed 300 --results results.h5"
+TRACK_EXAMPLE = "\b\nExample:\n  rq track results.h5 --record RSN953_a --speed 300 --period 0.7 -o track.AT2 --velocity track.VT2 --displacement track.DT2\n  rq check track.AT2 --velocity track.VT2 --displacement track.DT2 --period 0.7 --speed 300 --results results.h5"
 PLOT_EXAMPLE = "\b\nExample:\n  rq plot results.h5 --out figures\n  rq plot results.h5 --out figures --fragility-speed 350 --fragility-period 0.9"
 
 DEFAULT_RESULTS = "results.h5"
@@ -583,6 +584,40 @@ def read_track_record(path_text: str, units: str | None) -> tuple[Any, float, st
     return rec.accel_g * G_MPS2, float(rec.meta.dt_s), f"{path} (AT2, g)", rec.meta.title or ""
 
 
+def read_velocity_displacement(
+    velocity_path: str | None, displacement_path: str | None, npts: int, dt_s: float
+) -> tuple[Any | None, Any | None]:
+    """(velocity [m/s], displacement [m]) from PEER VT2 (cm/s) and DT2 (cm) files matching the
+    acceleration record's samples, or (None, None) when neither is given."""
+    import numpy as np
+
+    from railquake_cli.records import read_peer_series
+
+    if velocity_path is None and displacement_path is None:
+        return None, None
+    if velocity_path is None or displacement_path is None:
+        raise InputError(
+            "--velocity and --displacement go together: give both files (VT2 and DT2) or neither"
+        )
+    out = []
+    pairs: tuple[tuple[str, SeriesKind], ...] = (
+        (velocity_path, "velocity"),
+        (displacement_path, "displacement"),
+    )
+    for path_text, kind in pairs:
+        path = Path(path_text)
+        if not path.is_file():
+            raise RecordError(f"{path}: no such file")
+        values, dt, _title = read_peer_series(path, kind)
+        if values.size != npts or abs(dt - dt_s) > 1e-9 * dt_s:
+            raise RecordError(
+                f"{path}: {values.size} samples at DT = {dt:g} s; expected the acceleration "
+                f"record's {npts} samples at DT = {dt_s:g} s"
+            )
+        out.append(np.asarray(values, dtype=np.float64) / 100.0)  # cm -> m
+    return out[0], out[1]
+
+
 def stored_study(res: StudyResults) -> Any | None:
     """The validated study stored in the results file (``study.config.Study``), or None.
 
@@ -657,6 +692,21 @@ def study_measure_options(res: StudyResults) -> tuple[Any, str]:
     "before measuring them (study), or not (none); auto: as the study, except files written by "
     "`rq track`, which are already conditioned.",
 )
+@click.option(
+    "--velocity",
+    "velocity_path",
+    default=None,
+    metavar="FILE.VT2",
+    help="The record's velocity (PEER VT2, cm/s), with --displacement: PV and PD are then its "
+    "peaks instead of the acceleration's integrals from rest.",
+)
+@click.option(
+    "--displacement",
+    "displacement_path",
+    default=None,
+    metavar="FILE.DT2",
+    help="The record's displacement (PEER DT2, cm), with --velocity.",
+)
 @max_bands_option
 @click.option("--fail-on-exceed", is_flag=True, help="Exit with code 3 when the limit is exceeded.")
 @json_option
@@ -670,6 +720,8 @@ def check_command(
     measure: str | None,
     units: str | None,
     condition: str,
+    velocity_path: str | None,
+    displacement_path: str | None,
     max_bands: int,
     fail_on_exceed: bool,
     as_json: bool,
@@ -677,10 +729,13 @@ def check_command(
     """Check a track-surface lateral acceleration record against the design limit.
 
     TRACK_RECORD is the absolute lateral acceleration of the track surface of your bridge under
-    the design earthquake: a PEER .AT2 file (in g) or a two-column CSV 'time [s], acceleration'
-    with --units. Its measure (the recommended band's at T, with T1 = T, computed with the
-    study's measure options) is compared with the limit at that speed and period. The limit is
-    the largest amplitude found safe, so a value equal to it passes: exceeded means
+    the design earthquake, over the whole ground motion (from its first sample, at rest, to its
+    end and a few seconds of free vibration), as the study stores its limit states: a PEER .AT2
+    file (in g) or a two-column CSV 'time [s], acceleration' with --units. PV and PD are the
+    peaks of the acceleration's integrals from rest, or of --velocity / --displacement when
+    given. Its measure (the recommended band's at T, with T1 = T, computed with the study's
+    measure options) is compared with the limit at that speed and period. The limit is the
+    largest amplitude found safe, so a value equal to it passes: exceeded means
     value/limit > 1 + 1e-6.
     """
     from rich.markup import escape
@@ -694,6 +749,7 @@ def check_command(
     at = limits_at_period(red.limits, period_s, name)
     lim = at.at_speed(speed_kmh)
     accel, dt, described, title = read_track_record(track_record, units)
+    vel, disp = read_velocity_displacement(velocity_path, displacement_path, accel.size, dt)
     options, options_note = study_measure_options(res)
     cond, cond_note = study_conditioning(res)
     exported = title.startswith(TRACK_TITLE_PREFIX)
@@ -701,10 +757,13 @@ def check_command(
         cond = None
         cond_note = "none" + (" (exported by `rq track`: already conditioned)" if exported else "")
     if cond is not None:
-        from railquake_cli.study.engine import condition_track
+        from railquake_cli.study.engine import condition_motion
 
-        accel, dt = condition_track(accel, dt, cond)
-    values = intensity_measures(accel, dt, period_s, options)
+        if vel is not None and disp is not None:
+            (accel, vel, disp), dt = condition_motion((accel, vel, disp), dt, cond)
+        else:
+            (accel,), dt = condition_motion((accel,), dt, cond)
+    values = intensity_measures(accel, dt, period_s, options, velocity_mps=vel, displacement_m=disp)
     verdict = check_against_limit(values[name], lim.minimum)
     note = _interp_note(at, red.limits.periods_s)
 
@@ -727,6 +786,7 @@ def check_command(
                 "npts": int(len(accel)),
                 "measure_options": options_note,
                 "conditioning": cond_note,
+                "velocity_displacement": "given" if vel is not None else "integrated from rest",
                 "results": str(res.path),
             }
         )
@@ -775,18 +835,45 @@ def check_command(
     metavar="FILE.AT2",
     help="The AT2 file to write (in g).",
 )
+@click.option(
+    "--velocity",
+    "velocity_out",
+    default=None,
+    metavar="FILE.VT2",
+    help="Also write the absolute velocity (PEER VT2, cm/s).",
+)
+@click.option(
+    "--displacement",
+    "displacement_out",
+    default=None,
+    metavar="FILE.DT2",
+    help="Also write the absolute displacement (PEER DT2, cm).",
+)
 @json_option
 def track_command(
-    results: str, record_id: str, speed_kmh: float, period_s: float, output: str, as_json: bool
+    results: str,
+    record_id: str,
+    speed_kmh: float,
+    period_s: float,
+    output: str,
+    velocity_out: str | None,
+    displacement_out: str | None,
+    as_json: bool,
 ) -> None:
-    """Export one case's limit-state track-surface lateral acceleration as a PEER AT2 file.
+    """Export one case's limit-state track-surface lateral motion as PEER AT2 (and VT2, DT2).
 
-    The absolute lateral acceleration of the track surface at the observation point, during
-    the run at the case's limit amplitude (the largest found safe), converted to g. `rq check`
-    on the file reproduces the case's stored measures.
+    The absolute lateral motion of the track surface at the observation point at the case's
+    limit amplitude (the largest found safe), over the whole ground motion from its first sample
+    plus the free-vibration tail, as the study measured it (conditioned). The acceleration goes
+    to the AT2 file in g; --velocity and --displacement write the velocity (cm/s) and
+    displacement (cm), which are the ground's own plus the bridge's relative response. `rq
+    check` on the three files reproduces the case's stored measures; on the AT2 alone PV and PD
+    come from integrating it from rest and agree closely but not exactly.
     """
+    import numpy as np
+
     from railquake_cli import G_MPS2
-    from railquake_cli.records import write_at2
+    from railquake_cli.records import write_at2, write_peer_series
     from railquake_cli.reduce import CASE_DONE
     from railquake_cli.study.results import STATE_NAMES
 
@@ -802,7 +889,7 @@ def track_command(
             f"{res.path}: case {record_id} at {speed_kmh:g} km/h, {period_s:g} s is "
             f"{STATE_NAMES.get(state, str(state))}: {reason}" + (f" ({msg})" if msg else "")
         )
-    accel, dt = res.track_accel(i, j, k)
+    accel, vel, disp, dt = res.track_motion(i, j, k)
     if accel.size == 0 or not math.isfinite(dt):
         raise ResultsError(
             f"{res.path}: case {record_id} at {speed_kmh:g} km/h, {period_s:g} s holds no "
@@ -814,11 +901,24 @@ def track_command(
         f"limit PGA {res.limit_pga_g[i, j, k]:.6g} g"
     )
     path = write_at2(output, accel / G_MPS2, dt, title=title)
+    written = {"acceleration": str(path)}
+    targets: tuple[tuple[str | None, SeriesKind, Any], ...] = (
+        (velocity_out, "velocity", vel),
+        (displacement_out, "displacement", disp),
+    )
+    for target, kind, values in targets:
+        if target is None:
+            continue
+        if not bool(np.all(np.isfinite(values))):
+            raise ResultsError(f"{res.path}: case {record_id} holds no track {kind}")
+        title_k = title.replace("lateral acceleration", f"lateral {kind}", 1)
+        written[kind] = str(write_peer_series(target, values * 100.0, dt, kind, title=title_k))
     stored = {m: float(res.measure_values[i, j, k, q]) for q, m in enumerate(res.measures)}
     if as_json:
         print_json(
             {
                 "path": str(path),
+                "files": written,
                 "record": record_id,
                 "speed_kmh": float(res.speeds_kmh[j]),
                 "period_s": float(res.periods_s[k]),
@@ -836,8 +936,16 @@ def track_command(
         f"{float(abs(accel).max()) / G_MPS2:.4g} g (limit PGA {res.limit_pga_g[i, j, k]:.4g} g, "
         f"max Q/P {res.max_qp_at_limit[i, j, k]:.3f})"
     )
+    for kind in ("velocity", "displacement"):
+        if kind in written:
+            info(f"wrote {written[kind]}: the track {kind}")
+    vd = (
+        f" --velocity {written['velocity']} --displacement {written['displacement']}"
+        if "velocity" in written and "displacement" in written
+        else ""
+    )
     info(
-        f"check it with: rq check {path} --period {period_s:g} --speed {speed_kmh:g} "
+        f"check it with: rq check {path}{vd} --period {period_s:g} --speed {speed_kmh:g} "
         f"--results {res.path}"
     )
 

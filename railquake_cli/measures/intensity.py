@@ -346,8 +346,15 @@ def intensity_measures(
     dt_s: float,
     period_T1_s: float,
     options: MeasureOptions = MeasureOptions(),
+    velocity_mps: ArrayLike | None = None,
+    displacement_m: ArrayLike | None = None,
 ) -> dict[str, float]:
     """The 15 intensity measures of one acceleration history.
+
+    PV and PD are the peaks of ``velocity_mps`` and ``displacement_m`` when they are given (a
+    whole-record track motion whose velocity and displacement are known, e.g. the study's limit
+    states), else of the acceleration's integrals from rest (trapezoidal). With a baseline
+    correction (``options.baseline``) they are always the corrected acceleration's integrals.
 
     Parameters
     ----------
@@ -355,6 +362,8 @@ def intensity_measures(
     dt_s : sample interval [s]
     period_T1_s : the structure's fundamental period T1 [s] (for SaT1, SvT1, SdT1)
     options : damping, period grids, sub-stepping, kernel, baseline (see :class:`MeasureOptions`)
+    velocity_mps, displacement_m : optional velocity [m/s] and displacement [m] at the same
+        samples (both or neither)
 
     Returns
     -------
@@ -373,7 +382,18 @@ def intensity_measures(
     t1 = float(period_T1_s)
     a = _baseline(a, dt, options.baseline)
 
-    v, d = ground_motion_histories(a, dt)
+    if (velocity_mps is None) != (displacement_m is None):
+        raise ParameterError("give both velocity_mps and displacement_m, or neither")
+    if velocity_mps is not None and displacement_m is not None and options.baseline == "none":
+        v = check_accel(velocity_mps)
+        d = check_accel(displacement_m)
+        if v.shape != a.shape or d.shape != a.shape:
+            raise ParameterError(
+                f"velocity ({v.size}) and displacement ({d.size}) must have as many samples as "
+                f"the acceleration ({a.size})"
+            )
+    else:
+        v, d = ground_motion_histories(a, dt)
     spec = response_spectrum(
         a,
         dt,

@@ -113,6 +113,142 @@ def _bridge_loads(
             ft[sl, n] += g_st[g, n] * torque
 
 
+@numba.njit(cache=True, inline="always")
+def _box_add(
+    acc, vel, disp, w, u_step, m, half_m, even_m, n_track, va, vv, vd,
+):  # fmt: skip
+    """Add one integration step's track values to the box sums of the samples it belongs to:
+    sample k (at step k·m) averages steps k·m − m/2 … k·m + m/2 (half weights at both ends when
+    m is even)."""
+    u = u_step + half_m
+    k_s = u // m
+    if even_m and u % m == 0:
+        if k_s > 0 and k_s - 1 < n_track:
+            acc[k_s - 1] += 0.5 * va
+            vel[k_s - 1] += 0.5 * vv
+            disp[k_s - 1] += 0.5 * vd
+            w[k_s - 1] += 0.5
+        if k_s < n_track:
+            acc[k_s] += 0.5 * va
+            vel[k_s] += 0.5 * vv
+            disp[k_s] += 0.5 * vd
+            w[k_s] += 0.5
+    elif k_s < n_track:
+        acc[k_s] += va
+        vel[k_s] += vv
+        disp[k_s] += vd
+        w[k_s] += 1.0
+
+
+@numba.njit(cache=True)
+def bridge_alone_kernel_numba(
+    n_steps: int,
+    dt: float,
+    theta: float,
+    ag: NDArray[np.float64],
+    vg: NDArray[np.float64],
+    dg: NDArray[np.float64],
+    omega: NDArray[np.float64],
+    zeta: NDArray[np.float64],
+    gamma: NDArray[np.float64],
+    modes: NDArray[np.int64],
+    state: NDArray[np.float64],
+    obs: NDArray[np.float64],
+    track_offset: int,
+    track_from: int,
+    sample_every: int,
+    track_acc: NDArray[np.float64],
+    track_vel: NDArray[np.float64],
+    track_disp: NDArray[np.float64],
+    track_w: NDArray[np.float64],
+) -> None:
+    """The bridge alone (no train) under the ground acceleration, by the coupled kernel's
+    Wilson-θ modal update with zero contact forces: ``n_steps`` steps of the modes ``modes``
+    from ``state`` (rows q, q̇, q̈ over all modes; updated in place). Every step from
+    ``track_from`` on adds a_g + obs·q̈, v_g + obs·q̇ and d_g + obs·q to the track box sums
+    exactly as the coupled kernel does (step s is the record's step ``track_offset + s``)."""
+    wc = wilson_constants(dt, theta)
+    a0, a1, a2, a3, a4, a5, a6, a7, a8 = (
+        wc[0], wc[1], wc[2], wc[3], wc[4], wc[5], wc[6], wc[7], wc[8],
+    )  # fmt: skip
+    n_track = track_acc.shape[0]
+    half_m = sample_every // 2
+    even_m = sample_every % 2 == 0
+    nmo = modes.shape[0]
+    for s1 in range(n_steps + 1):
+        if s1 > 0:
+            ag0 = ag[s1 - 1]
+            ag_th = ag0 + theta * (ag[s1] - ag0)
+            for i in range(nmo):
+                k = modes[i]
+                q = state[0, k]
+                qd = state[1, k]
+                qdd = state[2, k]
+                tz = 2.0 * zeta[k] * omega[k]
+                r = -gamma[k] * ag_th + a0 * q + a2 * qd + 2.0 * qdd
+                r += tz * (a1 * q + 2.0 * qd + a3 * qdd)
+                ut = r / (omega[k] ** 2 + a0 + a1 * tz)
+                acc1 = a4 * (ut - q) + a5 * qd + a6 * qdd
+                state[0, k] = q + dt * qd + a8 * (acc1 + 2.0 * qdd)
+                state[1, k] = qd + a7 * (acc1 + qdd)
+                state[2, k] = acc1
+        if s1 >= track_from:
+            va = ag[s1]
+            vv = vg[s1]
+            vd = dg[s1]
+            for i in range(nmo):
+                k = modes[i]
+                if obs[k] != 0.0:
+                    va += obs[k] * state[2, k]
+                    vv += obs[k] * state[1, k]
+                    vd += obs[k] * state[0, k]
+            _box_add(
+                track_acc, track_vel, track_disp, track_w, track_offset + s1, sample_every,
+                half_m, even_m, n_track, va, vv, vd,
+            )  # fmt: skip
+
+
+def bridge_alone_kernel_numpy(
+    n_steps, dt, theta, ag, vg, dg, omega, zeta, gamma, modes, state, obs, track_offset,
+    track_from, sample_every, track_acc, track_vel, track_disp, track_w,
+):  # fmt: skip
+    """Pure-numpy twin of :func:`bridge_alone_kernel_numba` (vectorised over the modes)."""
+    a0, a1, a2, a3, a4, a5, a6, a7, a8 = wilson_constants(dt, theta)
+    om, tz, gm = omega[modes], 2.0 * zeta[modes] * omega[modes], gamma[modes]
+    khat = om**2 + a0 + a1 * tz
+    ob = obs[modes]
+    q, qd, qdd = state[0, modes].copy(), state[1, modes].copy(), state[2, modes].copy()
+    n_track = track_acc.shape[0]
+    half_m = sample_every // 2
+    even_m = sample_every % 2 == 0
+    for s1 in range(n_steps + 1):
+        if s1 > 0:
+            ag_th = ag[s1 - 1] + theta * (ag[s1] - ag[s1 - 1])
+            r = -gm * ag_th + a0 * q + a2 * qd + 2.0 * qdd + tz * (a1 * q + 2.0 * qd + a3 * qdd)
+            acc1 = a4 * (r / khat - q) + a5 * qd + a6 * qdd
+            q, qd, qdd = q + dt * qd + a8 * (acc1 + 2.0 * qdd), qd + a7 * (acc1 + qdd), acc1
+        if s1 >= track_from:
+            _box_add_numpy(
+                track_acc, track_vel, track_disp, track_w, track_offset + s1, sample_every,
+                half_m, even_m, n_track, ag[s1] + float(ob @ qdd), vg[s1] + float(ob @ qd),
+                dg[s1] + float(ob @ q),
+            )  # fmt: skip
+    state[0, modes], state[1, modes], state[2, modes] = q, qd, qdd
+
+
+def _box_add_numpy(acc, vel, disp, w, u_step, m, half_m, even_m, n_track, va, vv, vd):  # noqa: PLR0913
+    """The numpy twins' :func:`_box_add` (plain Python)."""
+    u = u_step + half_m
+    k_s = u // m
+    parts = ((k_s - 1, 0.5), (k_s, 0.5)) if even_m and u % m == 0 else ((k_s, 1.0),)
+    for kk, wt in parts:
+        if 0 <= kk < n_track:
+            acc[kk] += wt * va
+            vel[kk] += wt * vv
+            disp[kk] += wt * vd
+            w[kk] += wt
+
+
 # Reassociation lets LLVM vectorise the small dense products; NaN/inf semantics are kept (the
 # divergence check relies on NaN comparisons), so no "fast" flags beyond these two.
 @numba.njit(cache=True, fastmath={"reassoc", "contract"})
@@ -124,6 +260,8 @@ def run_kernel_numba(
     ramp_steps: int,
     sample_every: int,
     ag: NDArray[np.float64],
+    vg: NDArray[np.float64],
+    dg: NDArray[np.float64],
     # vehicle
     Mdiag: NDArray[np.float64],
     C: NDArray[np.float64],
@@ -135,6 +273,7 @@ def run_kernel_numba(
     ws_x: NDArray[np.float64],
     speed: float,
     U0: NDArray[np.float64],
+    V0: NDArray[np.float64],
     body_y_dof: int,
     cp: NDArray[np.float64],
     # bridge
@@ -153,6 +292,8 @@ def run_kernel_numba(
     n_tors: int,
     tors_scale: NDArray[np.float64],
     obs: NDArray[np.float64],
+    q_init: NDArray[np.float64],
+    qd_init: NDArray[np.float64],
     # track
     irr: NDArray[np.float64],
     irr_x0: float,
@@ -165,7 +306,14 @@ def run_kernel_numba(
     max_iter: int,
     div_lim: float,
     # outputs
-    track_out: NDArray[np.float64],
+    track_offset: int,
+    track_from: int,
+    track_acc: NDArray[np.float64],
+    track_vel: NDArray[np.float64],
+    track_disp: NDArray[np.float64],
+    track_w: NDArray[np.float64],
+    state_end: NDArray[np.float64],
+    n_hist: int,
     hist_on: bool,
     hist_Q: NDArray[np.float64],
     hist_P: NDArray[np.float64],
@@ -224,10 +372,10 @@ def run_kernel_numba(
         c_ptr[i + 1] = nnz
 
     U = U0.copy()
-    Vv = np.zeros((n_cars, nd))
+    Vv = V0.copy()
     A = np.zeros((n_cars, nd))
-    q = np.zeros(nm)
-    qd = np.zeros(nm)
+    q = q_init.copy()
+    qd = qd_init.copy()
     qdd = np.zeros(nm)
     khat_b = np.empty(nm)
     cq = np.empty(nm)  # d q(t+Δt) / d F(t+Δt)
@@ -287,12 +435,10 @@ def run_kernel_numba(
     live = np.zeros(nm, dtype=np.int64)
     n_live = 0
     Rh_all = np.zeros((n_cars, nd))
-    # track-surface output: centred box average of a_g + obs·η̈ over each sample interval
-    # (width sample_every steps, half weights at the ends when it is even): anti-aliasing
-    n_track = track_out.shape[0]
-    track_w = np.zeros(n_track)
-    for k in range(n_track):
-        track_out[k] = 0.0
+    # track-surface output: sums and weights of the centred box average of the absolute motion
+    # over each sample interval (width sample_every steps, half weights at the ends when it is
+    # even; anti-aliasing), accumulated into the whole record's arrays (normalised by the caller)
+    n_track = track_acc.shape[0]
     half_m = sample_every // 2
     even_m = sample_every % 2 == 0
     obs_nz = np.zeros(nm, dtype=np.int64)
@@ -590,7 +736,9 @@ def run_kernel_numba(
                     Fc_prev[c, j] = Fc_new[c, j]
             for k in range(nm):
                 Fb[k] = Fb_new[k]
-                qdd[k] = Fb[k] - gamma[k] * ag1 - omega[k] ** 2 * q[k]
+                qdd[k] = (
+                    Fb[k] - gamma[k] * ag1 - omega[k] ** 2 * q[k] - 2.0 * zeta[k] * omega[k] * qd[k]
+                )
         else:
             if not converged:
                 stats[6] += 1
@@ -630,24 +778,20 @@ def run_kernel_numba(
                 stats[9] = 1.0
                 break
 
-        # ---- track-surface acceleration: centred box average over each sample interval -------
-        rel = s1 - preroll_steps
-        if rel >= -half_m:
-            u = rel + half_m
-            k_s = u // sample_every
-            val = ag1
+        # ---- track-surface motion: centred box average over each sample interval ------------
+        if s1 >= track_from:
+            va = ag1
+            vv = vg[s1]
+            vd = dg[s1]
             for i_o in range(n_obs_nz):
-                val += obs[obs_nz[i_o]] * qdd[obs_nz[i_o]]
-            if even_m and u % sample_every == 0:
-                if k_s > 0 and k_s - 1 < n_track:
-                    track_out[k_s - 1] += 0.5 * val
-                    track_w[k_s - 1] += 0.5
-                if k_s < n_track:
-                    track_out[k_s] += 0.5 * val
-                    track_w[k_s] += 0.5
-            elif k_s < n_track:
-                track_out[k_s] += val
-                track_w[k_s] += 1.0
+                ko = obs_nz[i_o]
+                va += obs[ko] * qdd[ko]
+                vv += obs[ko] * qd[ko]
+                vd += obs[ko] * q[ko]
+            _box_add(
+                track_acc, track_vel, track_disp, track_w, track_offset + s1, sample_every,
+                half_m, even_m, n_track, va, vv, vd,
+            )  # fmt: skip
 
         # ---- criterion and outputs, only in the earthquake window ---------------------------
         if s1 >= preroll_steps:
@@ -685,7 +829,7 @@ def run_kernel_numba(
             if exceed_now and exceed_run >= min_dur_steps:
                 stats[8] = 1.0
             if (s1 - preroll_steps) % sample_every == 0:
-                if n_sample < track_out.shape[0]:
+                if n_sample < n_hist:
                     if hist_on:
                         for wi in range(2 * n_ws):
                             hist_Q[n_sample, wi] = Qw[wi]
@@ -698,20 +842,22 @@ def run_kernel_numba(
             if stats[8] > 0 and stop_on_exceed:
                 stats[7] = 1.0
                 break
-    for k in range(n_track):
-        if track_w[k] > 0.0:
-            track_out[k] /= track_w[k]
+    for k in range(nm):
+        state_end[0, k] = q[k]
+        state_end[1, k] = qd[k]
+        state_end[2, k] = qdd[k]
     stats[11] = n_sample
     return stats
 
 
 def run_kernel_numpy(
-    n_steps, dt, theta, preroll_steps, ramp_steps, sample_every, ag,
-    Mdiag, C, Khat_inv, ws_dofs, lat_mass, Fgrav, car_x0, ws_x, speed, U0, body_y_dof, cp,
+    n_steps, dt, theta, preroll_steps, ramp_steps, sample_every, ag, vg, dg,
+    Mdiag, C, Khat_inv, ws_dofs, lat_mass, Fgrav, car_x0, ws_x, speed, U0, V0, body_y_dof, cp,
     n_spans, bgeo, omega, zeta, gamma, lat_phi, n_lat_modes, n_lat_local, vert_offset, n_vert,
-    vert_scale, tors_offset, n_tors, tors_scale, obs, irr, irr_x0, irr_dx,
+    vert_scale, tors_offset, n_tors, tors_scale, obs, q_init, qd_init, irr, irr_x0, irr_dx,
     limits, min_dur_steps, stop_on_exceed, tol, max_iter, div_lim,
-    track_out, hist_on, hist_Q, hist_P, hist_dy, hist_body,
+    track_offset, track_from, track_acc, track_vel, track_disp, track_w, state_end,
+    n_hist, hist_on, hist_Q, hist_P, hist_dy, hist_body,
 ):  # fmt: skip
     """Pure-numpy twin of :func:`run_kernel_numba` (same arguments, same results): vectorised
     over cars, wheelsets and modes; it projects loads onto every bridge mode and rebuilds every
@@ -729,10 +875,10 @@ def run_kernel_numpy(
     Gcol = Khat_inv[:, ws_dofs]
     phi = lat_phi[:, :n_lat_modes]
     U = U0.copy()
-    Vv = np.zeros_like(U)
+    Vv = V0.copy()
     A = np.zeros_like(U)
-    q = np.zeros(nm)
-    qd = np.zeros(nm)
+    q = q_init.copy()
+    qd = qd_init.copy()
     qdd = np.zeros(nm)
     two_zw = 2.0 * zeta * omega
     khat_b = omega**2 + a0 + a1 * two_zw
@@ -750,9 +896,7 @@ def run_kernel_numpy(
     modes_t = np.arange(n_tors)
     modes_l = np.arange(nll)
     grid_x = irr_x0 + irr_dx * np.arange(irr.shape[1])
-    n_track = track_out.shape[0]
-    box_sum = np.zeros(n_track)
-    box_w = np.zeros(n_track)
+    n_track = track_acc.shape[0]
     half_m = sample_every // 2
     even_m = sample_every % 2 == 0
 
@@ -859,7 +1003,7 @@ def run_kernel_numpy(
             Fc = Fc_new
             Fc_prev = Fc_new.copy()
             Fb = Fb_new
-            qdd = Fb - gamma * ag1 - omega**2 * q
+            qdd = Fb - gamma * ag1 - omega**2 * q - two_zw * qd
         else:
             if not converged:
                 stats[S_NONCONV] += 1
@@ -880,19 +1024,12 @@ def run_kernel_numpy(
             if not np.all(np.abs(U - U0) < div_lim):
                 stats[S_DIVERGED] = 1.0
                 break
-        rel = s1 - preroll_steps
-        if rel >= -half_m:
-            u = rel + half_m
-            k_s = u // sample_every
-            val = ag1 + float(obs @ qdd)
-            if even_m and u % sample_every == 0:
-                for kk in (k_s - 1, k_s):
-                    if 0 <= kk < n_track:
-                        box_sum[kk] += 0.5 * val
-                        box_w[kk] += 0.5
-            elif k_s < n_track:
-                box_sum[k_s] += val
-                box_w[k_s] += 1.0
+        if s1 >= track_from:
+            _box_add_numpy(
+                track_acc, track_vel, track_disp, track_w, track_offset + s1, sample_every,
+                half_m, even_m, n_track, ag1 + float(obs @ qdd), vg[s1] + float(obs @ qd),
+                dg[s1] + float(obs @ q),
+            )  # fmt: skip
         if s1 >= preroll_steps:
             stats[S_MAX_H] = max(stats[S_MAX_H], float(np.max(np.abs(Hw))))
             exceed_now = bool(np.any(np.abs(Hw) > H_lim))
@@ -913,7 +1050,7 @@ def run_kernel_numpy(
             exceed_run = exceed_run + 1 if exceed_now else 0
             if exceed_now and exceed_run >= min_dur_steps:
                 stats[S_EXCEEDED] = 1.0
-            if (s1 - preroll_steps) % sample_every == 0 and n_sample < track_out.shape[0]:
+            if (s1 - preroll_steps) % sample_every == 0 and n_sample < n_hist:
                 if hist_on:
                     hist_Q[n_sample] = Qw
                     hist_P[n_sample] = Pw
@@ -923,6 +1060,6 @@ def run_kernel_numpy(
             if stats[S_EXCEEDED] > 0 and stop_on_exceed:
                 stats[S_STOPPED] = 1.0
                 break
-    track_out[:] = np.where(box_w > 0, box_sum / np.where(box_w > 0, box_w, 1.0), 0.0)
+    state_end[0], state_end[1], state_end[2] = q, qd, qdd
     stats[S_SAMPLES] = n_sample
     return stats

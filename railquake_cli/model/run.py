@@ -5,11 +5,27 @@ matrices and their factorisation, the bridge tuned to T1, the irregularity sampl
 acceleration resampled to the integration step); ``PreparedCase.run(pga_g)`` scales the record and
 integrates. The limit search calls ``run`` about ten times per case, so the set-up is paid once.
 
-Time line of a run: a pre-roll of ``solver.preroll_s`` without earthquake (the irregularity is
-faded in over its first half with a cosine ramp, so the train starts in static equilibrium on a
-smooth, undeflected track), then the record's window ``window_s = (t0, t1)``. Maxima and the
-criterion are evaluated in the window only. The train's last axle starts ``bridge.end_spans``
-spans into the bridge; the bridge is long enough that the train stays on it to the end.
+Time line of a case (record time t, DESIGN §1 step 4):
+
+* ``[0, t0 − preroll)``: the bridge alone (linear, modal) under the ground motion, from rest at
+  the record's first sample. Linear in the amplitude, so it is computed once per case for a
+  unit PGA and scaled by each run.
+* ``[t0 − preroll, t1]``: the coupled train–bridge run. It starts from the bridge-alone state
+  (the *hand-off*) with the train placed on the moving bridge following the rail laterally, and
+  spends ``solver.preroll_s`` with the earthquake acting while the irregularity is faded in
+  (cosine ramp over its first half) before the criterion window ``window_s = (t0, t1)``, where
+  maxima and the criterion are evaluated. When t0 < preroll the run starts before the record,
+  on a bridge at rest (zero ground motion before the first sample).
+* ``(t1, t_end + tail]``: the bridge alone again, from the coupled run's final modal state,
+  to the record's last sample plus a free-vibration tail of ``tail_s``.
+
+The train's last axle starts ``bridge.end_spans`` spans into the bridge; the bridge is long
+enough that the train stays on it to t1. The limit state's track-surface record
+(:meth:`PreparedCase.track_record`) spans the whole record and the tail: absolute lateral
+acceleration, velocity and displacement at the observation point, each the box average of the
+integrator's values over its sample interval; velocity and displacement are the ground's own
+(integrated from the record's first sample, exact for an acceleration linear between samples)
+plus the bridge's relative response.
 """
 
 from __future__ import annotations
@@ -32,14 +48,61 @@ from railquake_cli.model.params import ModelParams
 TRACK_DT_MAX_S = 0.005
 """Largest sample interval of the returned track-surface acceleration [s] (Nyquist >= 100 Hz)."""
 
+DEFAULT_TAIL_S = 8.0
+"""Free-vibration tail after the record's last sample [s]: twice the longest default spectrum
+period (4 s), so every oscillator of the spectra completes two cycles after the shaking."""
+
+
+@dataclass(frozen=True)
+class TrackRecord:
+    """A limit state's whole-record track-surface lateral absolute motion at the observation point.
+
+    Sample i is at record time ``i·dt_s`` (i = 0 is the record's first sample); the last
+    ``round(tail_s / dt_s)`` samples are the free-vibration tail after the record.
+
+    Attributes
+    ----------
+    accel_mps2, velocity_mps, displacement_m : (n,) absolute acceleration [m/s²], velocity [m/s]
+        and displacement [m] (ground + bridge relative)
+    dt_s : sample interval [s]
+    window_s : the criterion window (t0, t1) [s]
+    coupled_s : the coupled train–bridge segment (start, end) [s] (start < 0: before the record)
+    tail_s : the free-vibration tail [s]
+    """
+
+    accel_mps2: NDArray[np.float64]
+    velocity_mps: NDArray[np.float64]
+    displacement_m: NDArray[np.float64]
+    dt_s: float
+    window_s: tuple[float, float]
+    coupled_s: tuple[float, float]
+    tail_s: float
+
+
+def ground_velocity_displacement(
+    accel: NDArray[np.float64], dt_s: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Velocity and displacement from rest of an acceleration linear between samples (exact):
+    v₁ = v₀ + Δt(a₀ + a₁)/2, d₁ = d₀ + Δt·v₀ + Δt²(2a₀ + a₁)/6 (the Wilson-θ/linear-acceleration
+    update relations)."""
+    a = np.asarray(accel, dtype=np.float64)
+    v = np.zeros(a.size)
+    d = np.zeros(a.size)
+    if a.size > 1:
+        v[1:] = np.cumsum(0.5 * dt_s * (a[1:] + a[:-1]))
+        d[1:] = np.cumsum(dt_s * v[:-1] + dt_s * dt_s / 6.0 * (2.0 * a[:-1] + a[1:]))
+    return v, d
+
 
 @dataclass(frozen=True)
 class RunResult:
     """Outcome of one run (see docs/architecture.md).
 
-    ``track_accel_mps2`` is sampled every ``track_dt_s`` (the record's dt, or the largest integer
-    fraction of it that is <= 5 ms); each sample is the centred average over its sample interval
-    of the integrator's steps (a box anti-aliasing filter before decimation)."""
+    ``track_accel_mps2`` is the track-surface absolute acceleration over the criterion window
+    (t0 … t1), sampled every ``track_dt_s`` (the record's dt, or the largest integer fraction of
+    it that is <= 5 ms); each sample is the centred average over its sample interval of the
+    integrator's steps (a box anti-aliasing filter before decimation). The whole record's
+    track motion is :meth:`PreparedCase.track_record` of the run."""
 
     max_qp: float
     criterion_exceeded: bool
@@ -55,6 +118,12 @@ class RunResult:
     wall_s: float
     max_iterations: int = 0
     histories: dict[str, NDArray[np.float64]] | None = field(default=None, repr=False)
+    pga_g: float = 0.0
+    # the whole record's box sums so far (pre-segment + coupled run) and the bridge's final modal
+    # state (q, q̇, q̈): what PreparedCase.track_record needs to finish the record
+    track_sums: NDArray[np.float64] | None = field(default=None, repr=False)
+    bridge_state_end: NDArray[np.float64] | None = field(default=None, repr=False)
+    completed: bool = True
 
     @property
     def track_accel_peak_g(self) -> float:
@@ -113,6 +182,7 @@ class PreparedCase:
         speed_kmh: float,
         period_s: float,
         window_s: tuple[float, float] | None = None,
+        tail_s: float = DEFAULT_TAIL_S,
     ) -> None:
         params.validate()
         _check_positive("speed_kmh", speed_kmh)
@@ -134,6 +204,8 @@ class PreparedCase:
                 f"window_s = ({t0}, {t1}): must satisfy 0 <= start < end <= record duration {duration:.3f} s"
             )
         self.window_s = (t0, t1)
+        if not (math.isfinite(tail_s) and tail_s >= 0):
+            raise ParameterError(f"tail_s = {tail_s!r}: must be a finite number >= 0")
         sol = params.solver
         # track-surface output: r samples per record sample so that its step is <= 5 ms;
         # integration: m steps per record sample, a multiple of r
@@ -146,7 +218,9 @@ class PreparedCase:
         i1 = int(round(t1 / record_dt_s))
         self.record_index = (i0, i1)
         window_steps = (i1 - i0) * m
-        self.preroll_steps = int(round(sol.preroll_s / self.dt_s))
+        # the pre-roll is a whole number of record samples, so the hand-off falls on a sample
+        n_pre = int(math.ceil(sol.preroll_s / record_dt_s - 1e-9))
+        self.preroll_steps = n_pre * m
         self.ramp_steps = max(1, self.preroll_steps // 2)
         self.n_steps = self.preroll_steps + window_steps
         self.n_samples = (i1 - i0) * r + 1
@@ -154,13 +228,29 @@ class PreparedCase:
         if pga <= 0:
             raise ParameterError("record: all samples are zero, it cannot be scaled to a PGA")
         self.record_pga_g = pga
-        # unit ground acceleration (PGA = 1 g) at every integration step [m/s²]
-        seg = acc[i0 : i1 + 1] / pga * G_MPS2
-        t_rec = np.arange(seg.size) * m
-        t_int = np.arange(window_steps + 1)
-        ag = np.zeros(self.n_steps + 1)
-        ag[self.preroll_steps :] = np.interp(t_int, t_rec, seg)
-        self._ag_unit = ag
+        # the whole record's step grid: step n at record time n·dt, from n_lo = min(0, start of
+        # the coupled run) to the record's end plus the tail; zero ground motion outside the record
+        n_rec = (acc.size - 1) * m
+        self.tail_steps = int(math.ceil(tail_s / record_dt_s - 1e-9)) * m
+        self.tail_s = self.tail_steps * self.dt_s
+        n_c = i0 * m - self.preroll_steps
+        n_lo = min(0, n_c)
+        n_hi = n_rec + self.tail_steps
+        self._n_lo, self._n_c, self._n_e, self._n_hi = n_lo, n_c, n_c + self.n_steps, n_hi
+        self.coupled_s = (n_c * self.dt_s, self._n_e * self.dt_s)
+        ag_all = np.zeros(n_hi - n_lo + 1)
+        ag_all[-n_lo : -n_lo + n_rec + 1] = np.interp(
+            np.arange(n_rec + 1), np.arange(acc.size) * m, acc / pga * G_MPS2
+        )
+        vg_all, dg_all = ground_velocity_displacement(ag_all, self.dt_s)
+        # unit ground motion (PGA = 1 g) at every integration step [m/s², m/s, m]
+        self._ground_unit = np.ascontiguousarray(np.vstack([ag_all, vg_all, dg_all]))
+        sl = slice(n_c - n_lo, n_c - n_lo + self.n_steps + 1)
+        self._ag_unit = np.ascontiguousarray(ag_all[sl])
+        self._vg_unit = np.ascontiguousarray(vg_all[sl])
+        self._dg_unit = np.ascontiguousarray(dg_all[sl])
+        self._n_track_all = (n_hi - n_lo) // self.sample_every + 1
+        self._track_skip = (-n_lo) // self.sample_every  # samples before the record's start
 
         # train
         train = params.train
@@ -220,6 +310,14 @@ class PreparedCase:
         self._obs = np.ascontiguousarray(obs)
         self._bgeo = np.array([b.span_m, p_b.track_offset_m, p_b.rail_height_m])
         self._lat_phi = np.ascontiguousarray(b.lat_phi)
+        self._obs_modes = np.ascontiguousarray(np.flatnonzero(self._obs), dtype=np.int64)
+        self._lat_modes = np.arange(b.n_lat_modes, dtype=np.int64)
+        # the bridge alone before the coupled run, for a unit PGA (scaled by each run)
+        self._pre_sums = np.zeros((4, self._n_track_all))
+        self._pre_state = np.zeros((3, b.n_modes))
+        if n_c > n_lo:
+            self._pre_state[2] = -b.gamma * self._ground_unit[0, 0]
+            self._bridge_alone(0, n_c - n_lo, self._lat_modes, self._pre_state, self._pre_sums, 0)
         cr = params.criterion
         inf = math.inf
         self._limits = np.array(
@@ -232,8 +330,102 @@ class PreparedCase:
         self._min_dur_steps = max(1, int(math.ceil(cr.min_duration_s / self.dt_s - 1e-9)))
 
     def ground_accel_mps2(self, pga_g: float) -> NDArray[np.float64]:
-        """The ground acceleration at every integration step for this PGA [m/s²]."""
+        """The ground acceleration at every integration step of the coupled run for this PGA
+        [m/s²]."""
         return self._ag_unit * pga_g
+
+    def _bridge_alone(
+        self,
+        i_from: int,
+        i_to: int,
+        modes: NDArray[np.int64],
+        state: NDArray[np.float64],
+        sums: NDArray[np.float64],
+        track_from: int,
+        scale: float = 1.0,
+    ) -> None:
+        """Integrate the bridge alone from whole-grid step ``i_from`` to ``i_to`` (indices from
+        n_lo) under ``scale`` × the unit ground motion, adding to the box sums ``sums``."""
+        sol = self.params.solver
+        b = self.bridge
+        g = self._ground_unit[:, i_from : i_to + 1] * scale
+        kernel = (
+            integrator.bridge_alone_kernel_numba
+            if sol.kernel == "numba"
+            else integrator.bridge_alone_kernel_numpy
+        )
+        kernel(
+            i_to - i_from, self.dt_s, sol.theta, np.ascontiguousarray(g[0]),
+            np.ascontiguousarray(g[1]), np.ascontiguousarray(g[2]), b.omega_rps, b.zeta, b.gamma,
+            modes, state, self._obs, i_from, track_from, self.sample_every,
+            sums[0], sums[1], sums[2], sums[3],
+        )  # fmt: skip
+
+    def handoff_state(self, pga_g: float) -> NDArray[np.float64]:
+        """The bridge's modal state (rows q, q̇, q̈) where the coupled run starts, for this PGA."""
+        return self._pre_state * pga_g
+
+    def _train_on_moving_bridge(
+        self, q: NDArray[np.float64], qd: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The train's initial state relative to the ground: the static state shifted laterally
+        so that every body's centre follows the rail's lateral position (and velocity, with the
+        convective term V·∂y/∂x) below it at the hand-off. No yaw or roll is imposed."""
+        U0 = self._U0.copy()
+        V0 = np.zeros_like(U0)
+        if not (np.any(q) or np.any(qd)):
+            return U0, V0
+        b = self.bridge
+        p_b = self.params.bridge
+        names = list(self.car.dof_names)
+        ws_x = self._ws_x
+        body_x = {"body": 0.0}
+        body_x["bogie0"] = 0.5 * (ws_x[0] + ws_x[1])
+        body_x["bogie1"] = 0.5 * (ws_x[2] + ws_x[3])
+        for w in range(ws_x.size):
+            body_x[f"ws{w}"] = float(ws_x[w])
+        h = 0.01
+        for c, xc in enumerate(self._car_x0):
+            for body, xb in body_x.items():
+                x = float(xc + xb)
+                lat, _ = b.shape_at(x, p_b.track_offset_m, p_b.rail_height_m)
+                lat_f, _ = b.shape_at(x + h, p_b.track_offset_m, p_b.rail_height_m)
+                i = names.index(f"{body}.y")
+                U0[c, i] += float(lat @ q)
+                V0[c, i] = float(lat @ qd) + self.speed_mps * float((lat_f - lat) @ q) / h
+        return U0, V0
+
+    def track_record(self, run: RunResult) -> TrackRecord:
+        """The whole-record track-surface motion of a completed run (the bridge alone after the
+        coupled run, from its final modal state, to the record's end plus the tail)."""
+        if run.track_sums is None or run.bridge_state_end is None or not run.completed:
+            raise ParameterError(
+                "track_record: the run stopped early or diverged; only a completed run has a "
+                "whole-record track record"
+            )
+        sums = run.track_sums.copy()
+        state = run.bridge_state_end.copy()
+        if self._n_hi > self._n_e:
+            self._bridge_alone(
+                self._n_e - self._n_lo,
+                self._n_hi - self._n_lo,
+                self._obs_modes,
+                state,
+                sums,
+                1,
+                scale=run.pga_g,
+            )
+        w = sums[3, self._track_skip :]
+        out = sums[:3, self._track_skip :] / np.where(w > 0, w, 1.0)
+        return TrackRecord(
+            accel_mps2=np.ascontiguousarray(out[0]),
+            velocity_mps=np.ascontiguousarray(out[1]),
+            displacement_m=np.ascontiguousarray(out[2]),
+            dt_s=self.track_dt_s,
+            window_s=self.window_s,
+            coupled_s=self.coupled_s,
+            tail_s=self.tail_s,
+        )
 
     def run(self, pga_g: float, stop_on_exceed: bool = True, histories: bool = False) -> RunResult:
         """Integrate the case with the record scaled to ``pga_g`` [g]."""
@@ -243,7 +435,6 @@ class PreparedCase:
         b = self.bridge
         n_ws = self.params.train.cars * self._ws_x.size
         ns = self.n_samples
-        track = np.zeros(ns)
         if histories:
             hq = np.zeros((ns, 2 * n_ws))
             hp = np.zeros((ns, 2 * n_ws))
@@ -257,18 +448,28 @@ class PreparedCase:
             integrator.run_kernel_numba if sol.kernel == "numba" else integrator.run_kernel_numpy
         )
         ag = self.ground_accel_mps2(pga_g)
+        vg = self._vg_unit * pga_g
+        dg = self._dg_unit * pga_g
+        sums = self._pre_sums.copy()
+        sums[:3] *= pga_g  # the weights (row 3) do not scale
+        hand = self.handoff_state(pga_g)
+        U0, V0 = self._train_on_moving_bridge(hand[0], hand[1])
+        state_end = np.zeros((3, b.n_modes))
+        track_from = 1 if self._n_c > self._n_lo else 0
         t_start = time.perf_counter()
         stats = kernel(
             self.n_steps, self.dt_s, sol.theta, self.preroll_steps, self.ramp_steps,
-            self.sample_every, ag,
+            self.sample_every, ag, vg, dg,
             self._Mdiag, self._C, self._khat_inv, self._ws_dofs, self._lat_mass, self._Fgrav,
-            self._car_x0, self._ws_x, self.speed_mps, self._U0, self._body_y, self._cp,
+            self._car_x0, self._ws_x, self.speed_mps, U0, V0, self._body_y, self._cp,
             b.n_spans, self._bgeo, b.omega_rps, b.zeta, b.gamma, self._lat_phi,
             b.n_lat_modes, b.n_lat_local, b.vert_offset, b.n_vert, b.vert_scale, b.tors_offset,
-            b.n_tors, b.tors_scale, self._obs, self._irr, self._irr_x0, self._irr_dx,
+            b.n_tors, b.tors_scale, self._obs, np.ascontiguousarray(hand[0]),
+            np.ascontiguousarray(hand[1]), self._irr, self._irr_x0, self._irr_dx,
             self._limits, self._min_dur_steps, bool(stop_on_exceed), sol.tolerance_N,
             sol.max_iterations, sol.divergence_m,
-            track, bool(histories), hq, hp, hdy, hbody,
+            self._n_c - self._n_lo, track_from, sums[0], sums[1], sums[2], sums[3], state_end,
+            ns, bool(histories), hq, hp, hdy, hbody,
         )  # fmt: skip
         wall = time.perf_counter() - t_start
         if stats[integrator.S_DIVERGED] > 0:
@@ -278,6 +479,13 @@ class PreparedCase:
                 f"(a displacement exceeded {sol.divergence_m} m or became NaN) at pga {pga_g} g"
             )
         n_done = int(stats[integrator.S_SAMPLES])
+        completed = int(stats[integrator.S_STEPS]) == self.n_steps and not (
+            stats[integrator.S_STOPPED] > 0
+        )
+        # the window's track acceleration (t0 .. t0 + (n_done − 1)·track_dt)
+        k0 = (self._n_c - self._n_lo + self.preroll_steps) // self.sample_every
+        w_win = sums[3, k0 : k0 + n_done]
+        window_accel = sums[0, k0 : k0 + n_done] / np.where(w_win > 0, w_win, 1.0)
         step_max = int(stats[integrator.S_STEP_MAX])
         t_max = self.window_s[0] + (step_max - self.preroll_steps) * self.dt_s
         hist: dict[str, NDArray[np.float64]] | None = None
@@ -299,7 +507,7 @@ class PreparedCase:
             wheel_of_max=wheel_name(int(stats[integrator.S_WHEEL_MAX]), self._ws_x.size),
             max_unloading=float(stats[integrator.S_MAX_UNL]),
             max_wheelset_lateral_N=float(stats[integrator.S_MAX_H]),
-            track_accel_mps2=track[:n_done].copy(),
+            track_accel_mps2=np.ascontiguousarray(window_accel),
             track_dt_s=self.track_dt_s,
             steps=int(stats[integrator.S_STEPS]),
             nonconverged_steps=int(stats[integrator.S_NONCONV]),
@@ -307,6 +515,10 @@ class PreparedCase:
             wall_s=wall,
             max_iterations=int(stats[integrator.S_MAX_ITER]),
             histories=hist,
+            pga_g=float(pga_g),
+            track_sums=sums,
+            bridge_state_end=state_end,
+            completed=completed,
         )
 
 
@@ -317,6 +529,72 @@ def prepare_case(
     speed_kmh: float,
     period_s: float,
     window_s: tuple[float, float] | None = None,
+    tail_s: float = DEFAULT_TAIL_S,
 ) -> PreparedCase:
-    """Set up one case (record, speed, T1, window); see :class:`PreparedCase`."""
-    return PreparedCase(params, record_accel_g, record_dt_s, speed_kmh, period_s, window_s)
+    """Set up one case (record, speed, T1, window, tail); see :class:`PreparedCase`."""
+    return PreparedCase(params, record_accel_g, record_dt_s, speed_kmh, period_s, window_s, tail_s)
+
+
+def bridge_alone_response(
+    params: ModelParams,
+    record_accel_g: NDArray[np.float64],
+    record_dt_s: float,
+    period_s: float,
+    pga_g: float,
+    n_spans: int,
+    tail_s: float = DEFAULT_TAIL_S,
+) -> TrackRecord:
+    """The bridge alone (no train) under a whole record scaled to ``pga_g`` [g]: the track-surface
+    absolute motion at the observation point (mid-span of the middle span, rail level, track
+    centre-line), from the record's first sample plus ``tail_s`` of free vibration, computed
+    exactly as a case's bridge-alone segments are (same modal Wilson-θ, step, box averaging).
+
+    Used to validate those segments against an independent integration and to show what the
+    bridge does without the train."""
+    params.validate()
+    _check_positive("record dt_s", record_dt_s)
+    _check_positive("period_s", period_s)
+    acc = np.asarray(record_accel_g, dtype=np.float64)
+    pga = float(np.max(np.abs(acc)))
+    if acc.ndim != 1 or acc.size < 2 or pga <= 0 or not np.all(np.isfinite(acc)):
+        raise ParameterError("record: the acceleration must be a finite, non-zero 1-D array")
+    sol = params.solver
+    r = max(1, int(math.ceil(record_dt_s / TRACK_DT_MAX_S - 1e-9)))
+    m = r * max(1, int(math.ceil(record_dt_s / (r * sol.dt_s) - 1e-9)))
+    dt = record_dt_s / m
+    every = m // r
+    n_rec = (acc.size - 1) * m
+    n_hi = n_rec + int(math.ceil(tail_s / record_dt_s - 1e-9)) * m
+    ag = np.zeros(n_hi + 1)
+    ag[: n_rec + 1] = np.interp(
+        np.arange(n_rec + 1), np.arange(acc.size) * m, acc * (pga_g / pga) * G_MPS2
+    )
+    vg, dg = ground_velocity_displacement(ag, dt)
+    b = _bridge_cached(params.bridge, float(period_s), int(n_spans))
+    p_b = params.bridge
+    obs, _ = b.shape_at((b.n_spans // 2 + 0.5) * b.span_m, p_b.track_offset_m, p_b.rail_height_m)
+    obs = np.ascontiguousarray(obs)
+    n_track = n_hi // every + 1
+    sums = np.zeros((4, n_track))
+    state = np.zeros((3, b.n_modes))
+    state[2] = -b.gamma * ag[0]
+    kernel = (
+        integrator.bridge_alone_kernel_numba
+        if sol.kernel == "numba"
+        else integrator.bridge_alone_kernel_numpy
+    )
+    kernel(
+        n_hi, dt, sol.theta, ag, vg, dg, b.omega_rps, b.zeta, b.gamma,
+        np.ascontiguousarray(np.flatnonzero(obs), dtype=np.int64), state, obs, 0, 0, every,
+        sums[0], sums[1], sums[2], sums[3],
+    )  # fmt: skip
+    out = sums[:3] / np.where(sums[3] > 0, sums[3], 1.0)
+    return TrackRecord(
+        accel_mps2=np.ascontiguousarray(out[0]),
+        velocity_mps=np.ascontiguousarray(out[1]),
+        displacement_m=np.ascontiguousarray(out[2]),
+        dt_s=record_dt_s / r,
+        window_s=(0.0, 0.0),
+        coupled_s=(0.0, 0.0),
+        tail_s=(n_hi - n_rec) * dt,
+    )

@@ -12,12 +12,15 @@ catalogue columns and the selection file.
 
 from railquake_cli.records.at2 import (
     At2Header,
+    SeriesKind,
     format_at2,
     parse_at2,
     read_at2,
     read_at2_header,
+    read_peer_series,
     rsn_from_name,
     write_at2,
+    write_peer_series,
 )
 from railquake_cli.records.bundled import BUNDLED_SETS, BUNDLED_SPECS, BundledSource
 from railquake_cli.records.catalogue import Catalogue, CatalogueEntry, read_catalogue
@@ -47,6 +50,7 @@ __all__ = [
     "RecordSource",
     "Selection",
     "SelectionBin",
+    "SeriesKind",
     "format_at2",
     "load_record",
     "open_source",
@@ -55,9 +59,11 @@ __all__ = [
     "read_at2",
     "read_at2_header",
     "read_catalogue",
+    "read_peer_series",
     "read_selection",
     "rsn_from_name",
     "select_cloud",
     "write_at2",
+    "write_peer_series",
     "write_selection",
 ]

@@ -1,4 +1,4 @@
-"""PEER ``.AT2`` acceleration files: a strict reader and an exact writer.
+"""PEER ``.AT2`` acceleration files (and ``.VT2``/``.DT2`` series): a strict reader, an exact writer.
 
 File layout (DESIGN.md §3): four header lines, then the samples in g, usually five a line,
 CRLF line ends, the last line partial. Line 4 gives the count and the sample interval in one of
@@ -17,6 +17,17 @@ No sample is ever dropped or invented.
 The writer produces NGA-West2-style files with each value written as the shortest decimal that
 reads back to the same float64 (``repr``), so ``read_at2(write_at2(a, dt)) == (a, dt)`` bit for
 bit.
+
+PEER velocity (``.VT2``, cm/s) and displacement (``.DT2``, cm) files have the same layout, line 3
+naming the quantity and its units::
+
+    ACCELERATION TIME SERIES IN UNITS OF G       .AT2   (g)
+    VELOCITY TIME SERIES IN UNITS OF CM/S        .VT2   (cm/s; CM/SEC is read as the same unit)
+    DISPLACEMENT TIME SERIES IN UNITS OF CM      .DT2   (cm)
+
+:func:`write_peer_series` and :func:`read_peer_series` handle all three kinds with the same
+validation and the same bit-exact round trip; :func:`read_at2` still refuses velocity and
+displacement files.
 """
 
 from __future__ import annotations
@@ -26,6 +37,7 @@ import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal, get_args
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -58,6 +70,44 @@ _DATE_RE = re.compile(r"(?<!\d)(\d{1,2})/(\d{1,2})/(\d{4}|\d{2})(?!\d)")
 _RSN_RE = re.compile(r"^RSN(\d+)(?:[_\-.]|$)", re.IGNORECASE)
 _NOT_ACCEL_RE = re.compile(r"\b(VELOCITY|DISPLACEMENT)\b", re.IGNORECASE)
 _UNITS_RE = re.compile(r"UNITS\s+OF\s+([A-Z0-9/*.^-]+)", re.IGNORECASE)
+_QUANTITY_RE = re.compile(r"\b(ACCELERATION|VELOCITY|DISPLACEMENT)\b", re.IGNORECASE)
+
+SeriesKind = Literal["acceleration", "velocity", "displacement"]
+"""The quantity of a PEER time-series file: ``.AT2`` (g), ``.VT2`` (cm/s) or ``.DT2`` (cm)."""
+
+SERIES_KINDS: tuple[SeriesKind, ...] = get_args(SeriesKind)
+"""The accepted values of :data:`SeriesKind`, in file-extension order AT2, VT2, DT2."""
+
+
+@dataclass(frozen=True)
+class _KindSpec:
+    word: str  # the quantity as line 3 names it
+    units: str  # the units as line 3 writes them
+    aliases: frozenset[str]  # spellings of the same units accepted on reading (upper case)
+    ext: str  # the usual file extension
+    unit_text: str  # the units in messages
+    plural: str  # "accelerations" etc., for messages
+
+
+_KIND_SPECS: dict[str, _KindSpec] = {
+    "acceleration": _KindSpec("ACCELERATION", "G", frozenset({"G"}), ".AT2", "g", "accelerations"),
+    "velocity": _KindSpec(
+        "VELOCITY", "CM/S", frozenset({"CM/S", "CM/SEC"}), ".VT2", "cm/s", "velocities"
+    ),
+    "displacement": _KindSpec(
+        "DISPLACEMENT", "CM", frozenset({"CM"}), ".DT2", "cm", "displacements"
+    ),
+}
+
+
+def _kind_spec(kind: str, where: str) -> _KindSpec:
+    spec = _KIND_SPECS.get(kind) if isinstance(kind, str) else None
+    if spec is None:
+        raise RecordError(
+            f"{where}: kind {kind!r} is not a PEER series kind; expected one of "
+            + ", ".join(repr(k) for k in SERIES_KINDS)
+        )
+    return spec
 
 
 @dataclass(frozen=True)
@@ -95,15 +145,15 @@ def rsn_from_name(name: str) -> int | None:
     return int(match.group(1)) if match else None
 
 
-def _read_text(path: Path) -> str:
+def _read_text(path: Path, ext: str = ".AT2") -> str:
     try:
         if path.is_dir():
-            raise RecordError(f"{path}: is a directory, expected a PEER .AT2 file")
+            raise RecordError(f"{path}: is a directory, expected a PEER {ext} file")
         data = path.read_bytes()
     except RecordError:
         raise
     except FileNotFoundError:
-        raise RecordError(f"{path}: no such file (expected a PEER .AT2 file)") from None
+        raise RecordError(f"{path}: no such file (expected a PEER {ext} file)") from None
     except OSError as exc:
         raise RecordError(f"{path}: cannot be read ({exc.strerror or exc})") from None
     try:
@@ -154,10 +204,46 @@ def _parse_title(title: str) -> tuple[str | None, int | None, str | None, str | 
     return None, None, None, None
 
 
-def _parse_header(lines: list[str], where: str) -> At2Header:
+def _check_line3(units_line: str, kind: str, where: str) -> None:
+    """Refuse a line 3 that does not name the quantity ``kind`` in its PEER units."""
+    spec = _KIND_SPECS[kind]
+    if kind == "acceleration":
+        # read_at2's rule, kept as it was: lenient where line 3 names nothing.
+        if _NOT_ACCEL_RE.search(units_line) and "ACCELERATION" not in units_line.upper():
+            raise RecordError(
+                f"{where}: line 3: {_shorten(units_line)} is not an acceleration history "
+                "(expected an .AT2 file, acceleration in g)"
+            )
+        units = _UNITS_RE.search(units_line)
+        if units and units.group(1).upper().rstrip(".") != "G":
+            raise RecordError(
+                f"{where}: line 3: acceleration in units of {units.group(1)}, expected units of G"
+            )
+        return
+    expected = f"{spec.word} TIME SERIES IN UNITS OF {spec.units}"
+    named = {m.upper() for m in _QUANTITY_RE.findall(units_line)}
+    if named != {spec.word}:
+        raise RecordError(
+            f"{where}: line 3: {_shorten(units_line)} is not a {kind} history "
+            f"(expected a {spec.ext} file, {kind} in {spec.unit_text}: line 3 like {expected!r})"
+        )
+    units = _UNITS_RE.search(units_line)
+    if units is None:
+        raise RecordError(
+            f"{where}: line 3: {_shorten(units_line)} does not give the units; expected "
+            f"{expected!r}"
+        )
+    if units.group(1).upper().rstrip(".") not in spec.aliases:
+        raise RecordError(
+            f"{where}: line 3: {kind} in units of {units.group(1)}, expected units of {spec.units}"
+        )
+
+
+def _parse_header(lines: list[str], where: str, kind: str = "acceleration") -> At2Header:
+    spec = _KIND_SPECS[kind]
     nonblank = sum(1 for line in lines if line.strip())
     if nonblank == 0:
-        raise RecordError(f"{where}: file is empty, expected a PEER .AT2 file")
+        raise RecordError(f"{where}: file is empty, expected a PEER {spec.ext} file")
     n_lines = len(lines) - (1 if lines and lines[-1] == "" else 0)
     if n_lines < HEADER_LINES:
         raise RecordError(
@@ -170,17 +256,7 @@ def _parse_header(lines: list[str], where: str) -> At2Header:
             f"{where}: line 4: missing header, line 4 is blank; expected it like "
             "'NPTS=  16396, DT=   0.005 SEC'"
         )
-    units_line = lines[2]
-    if _NOT_ACCEL_RE.search(units_line) and "ACCELERATION" not in units_line.upper():
-        raise RecordError(
-            f"{where}: line 3: {_shorten(units_line)} is not an acceleration history "
-            "(expected an .AT2 file, acceleration in g)"
-        )
-    units = _UNITS_RE.search(units_line)
-    if units and units.group(1).upper().rstrip(".") != "G":
-        raise RecordError(
-            f"{where}: line 3: acceleration in units of {units.group(1)}, expected units of G"
-        )
+    _check_line3(lines[2], kind, where)
     line4 = lines[HEADER_LINES - 1]
     match = _WEST2_RE.match(line4)
     nga = "NGA" in lines[0].upper() or "STRONG MOTION" not in lines[0].upper()
@@ -204,7 +280,10 @@ def _parse_header(lines: list[str], where: str) -> At2Header:
     return At2Header(npts, dt, title, variant, event, year, station, component)
 
 
-def _parse_body(lines: list[str], npts: int, where: str) -> NDArray[np.float64]:
+def _parse_body(
+    lines: list[str], npts: int, where: str, kind: str = "acceleration"
+) -> NDArray[np.float64]:
+    spec = _KIND_SPECS[kind]
     body = lines[HEADER_LINES:]
     counts = np.zeros(len(body), dtype=np.int64)
     tokens: list[str] = []
@@ -216,7 +295,7 @@ def _parse_body(lines: list[str], npts: int, where: str) -> NDArray[np.float64]:
                     what = "a finite number" if _NONFINITE_RE.match(token) else "a number"
                     raise RecordError(
                         f"{where}: line {lineno}: {_shorten(token)} is not {what} "
-                        "(expected acceleration values in g)"
+                        f"(expected {kind} values in {spec.unit_text})"
                     )
             raise RecordError(
                 f"{where}: line {lineno}: unreadable characters in {_shorten(line)} "
@@ -248,7 +327,7 @@ def _parse_body(lines: list[str], npts: int, where: str) -> NDArray[np.float64]:
         line_index = int(np.searchsorted(np.cumsum(counts), k, side="right"))
         raise RecordError(
             f"{where}: line {line_index + HEADER_LINES + 1}: value {tokens[k]!r} overflows to "
-            f"{values[k]}; expected finite accelerations in g"
+            f"{values[k]}; expected finite {spec.plural} in {spec.unit_text}"
         )
     return values
 
@@ -274,9 +353,13 @@ def parse_at2(text: str, where: str = "<string>") -> tuple[At2Header, NDArray[np
     RecordError
         For any malformed input; the message names ``where`` and the line.
     """
+    return _parse_series(text, where, "acceleration")
+
+
+def _parse_series(text: str, where: str, kind: str) -> tuple[At2Header, NDArray[np.float64]]:
     lines = _split_lines(text)
-    header = _parse_header(lines, where)
-    return header, _parse_body(lines, header.npts, where)
+    header = _parse_header(lines, where, kind)
+    return header, _parse_body(lines, header.npts, where, kind)
 
 
 def _meta_from_header(path: Path, header: At2Header, source: str | None) -> RecordMeta:
@@ -338,6 +421,75 @@ def read_at2(path: str | os.PathLike[str], source: str | None = None) -> Record:
     return Record(_meta_from_header(p, header, source), values)
 
 
+def read_peer_series(
+    path: str | os.PathLike[str], kind: SeriesKind
+) -> tuple[NDArray[np.float64], float, str]:
+    """Read a PEER time-series file of the given kind (``.AT2``, ``.VT2`` or ``.DT2``).
+
+    The layout and the validation are those of :func:`read_at2` (any of the three header
+    variants; NPTS ≥ 1, 0 < DT < ∞, every value a finite number, exactly NPTS values). Line 3
+    must also name the quantity ``kind`` and its PEER units: ``... IN UNITS OF CM/S`` (or
+    ``CM/SEC``) for velocity, ``... IN UNITS OF CM`` for displacement. For acceleration the rule
+    of :func:`read_at2` applies (a line 3 naming velocity or displacement, or units other than
+    G, is refused).
+
+    Parameters
+    ----------
+    path : path-like
+        The file.
+    kind : {"acceleration", "velocity", "displacement"}
+        The quantity the file must hold.
+
+    Returns
+    -------
+    values : ndarray, shape (npts,)
+        The samples in the file's units: acceleration [g], velocity [cm/s] or
+        displacement [cm].
+    dt_s : float
+        Sample interval [s].
+    title : str
+        Header line 2 (PEER: ``event, date, station, component``), stripped.
+
+    Raises
+    ------
+    RecordError
+        An unknown ``kind``; a missing or unreadable file; a line 3 naming another quantity or
+        other units (the message names the file, line 3 and what was expected); or any of the
+        faults :func:`read_at2` refuses. The message names the file and the line.
+    """
+    p = Path(path)
+    spec = _kind_spec(kind, str(p))
+    header, values = _parse_series(_read_text(p, spec.ext), str(p), kind)
+    return values, header.dt_s, header.title
+
+
+def _format_series(values_in: ArrayLike, dt_s: float, kind: str, title: str, where: str) -> str:
+    spec = _kind_spec(kind, where)
+    try:
+        values = np.asarray(values_in, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise RecordError(f"{where}: {spec.plural} are not numbers ({exc})") from None
+    if values.ndim != 1 or values.size == 0:
+        raise RecordError(f"{where}: expected a non-empty 1-D {kind} array, got {values.shape}")
+    if not np.all(np.isfinite(values)):
+        k = int(np.flatnonzero(~np.isfinite(values))[0])
+        raise RecordError(f"{where}: sample {k} is {values[k]}, expected finite values")
+    dt = float(dt_s)
+    if not (math.isfinite(dt) and dt > 0):
+        raise RecordError(f"{where}: DT = {dt_s!r}, expected a time step > 0 s")
+    title_line = " ".join(str(title).split()) or "railquake export"
+    texts = [repr(v) for v in values.tolist()]
+    lines = [
+        "PEER NGA STRONG MOTION DATABASE RECORD",
+        title_line,
+        f"{spec.word} TIME SERIES IN UNITS OF {spec.units}",
+        f"NPTS= {values.size:6d}, DT= {dt!r} SEC",
+    ]
+    for i in range(0, len(texts), VALUES_PER_LINE):
+        lines.append("".join(f"{v:>25s}" for v in texts[i : i + VALUES_PER_LINE]))
+    return "\r\n".join(lines) + "\r\n"
+
+
 def format_at2(
     accel_g: ArrayLike,
     dt_s: float,
@@ -351,31 +503,56 @@ def format_at2(
     RecordError
         If ``accel_g`` is not a non-empty 1-D array of finite numbers or ``dt_s`` is not > 0.
     """
+    return _format_series(accel_g, dt_s, "acceleration", title, where)
+
+
+def write_peer_series(
+    path: str | os.PathLike[str],
+    values: ArrayLike,
+    dt_s: float,
+    kind: SeriesKind,
+    title: str = "railquake export",
+) -> Path:
+    """Write a time series as an NGA-West2-style PEER ``.AT2``, ``.VT2`` or ``.DT2`` file.
+
+    Four header lines (line 3 e.g. ``VELOCITY TIME SERIES IN UNITS OF CM/S``), line 4
+    ``NPTS= n, DT= dt SEC``, five values a line, CRLF line ends. Each value is written as the
+    shortest decimal that reads back to the same float64, so :func:`read_peer_series` returns
+    exactly ``values`` and ``dt_s``. The file name is not checked against ``kind``.
+
+    Parameters
+    ----------
+    path : path-like
+        Output file (overwritten).
+    values : array_like, shape (n,)
+        The samples, finite, n ≥ 1: acceleration [g], velocity [cm/s] or displacement [cm],
+        as ``kind`` says.
+    dt_s : float
+        Sample interval [s], > 0.
+    kind : {"acceleration", "velocity", "displacement"}
+        The quantity; sets line 3 and the units.
+    title : str
+        Header line 2 (PEER: ``event, date, station, component``); newlines become blanks.
+
+    Returns
+    -------
+    Path
+        The file written.
+
+    Raises
+    ------
+    RecordError
+        An unknown ``kind``, ``values`` not a non-empty 1-D array of finite numbers, ``dt_s``
+        not > 0, or the file cannot be written; nothing is written in the first three cases.
+    """
+    p = Path(path)
+    text = _format_series(values, dt_s, kind, title, where=str(p))
     try:
-        accel = np.asarray(accel_g, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise RecordError(f"{where}: accelerations are not numbers ({exc})") from None
-    if accel.ndim != 1 or accel.size == 0:
-        raise RecordError(
-            f"{where}: expected a non-empty 1-D acceleration array, got {accel.shape}"
-        )
-    if not np.all(np.isfinite(accel)):
-        k = int(np.flatnonzero(~np.isfinite(accel))[0])
-        raise RecordError(f"{where}: sample {k} is {accel[k]}, expected finite values")
-    dt = float(dt_s)
-    if not (math.isfinite(dt) and dt > 0):
-        raise RecordError(f"{where}: DT = {dt_s!r}, expected a time step > 0 s")
-    title_line = " ".join(str(title).split()) or "railquake export"
-    values = [repr(v) for v in accel.tolist()]
-    lines = [
-        "PEER NGA STRONG MOTION DATABASE RECORD",
-        title_line,
-        "ACCELERATION TIME SERIES IN UNITS OF G",
-        f"NPTS= {accel.size:6d}, DT= {dt!r} SEC",
-    ]
-    for i in range(0, len(values), VALUES_PER_LINE):
-        lines.append("".join(f"{v:>25s}" for v in values[i : i + VALUES_PER_LINE]))
-    return "\r\n".join(lines) + "\r\n"
+        with open(p, "w", encoding="utf-8", newline="") as fh:
+            fh.write(text)
+    except OSError as exc:
+        raise RecordError(f"{p}: cannot be written ({exc.strerror or exc})") from None
+    return p
 
 
 def write_at2(
@@ -387,7 +564,8 @@ def write_at2(
     """Write an acceleration history as an NGA-West2-style PEER ``.AT2`` file.
 
     Values are written as the shortest decimal that reads back to the same float64, so
-    :func:`read_at2` returns exactly ``accel_g`` and ``dt_s``.
+    :func:`read_at2` returns exactly ``accel_g`` and ``dt_s``. The same as
+    ``write_peer_series(path, accel_g, dt_s, "acceleration", title)``.
 
     Parameters
     ----------
@@ -405,11 +583,4 @@ def write_at2(
     Path
         The file written.
     """
-    p = Path(path)
-    text = format_at2(accel_g, dt_s, title, where=str(p))
-    try:
-        with open(p, "w", encoding="utf-8", newline="") as fh:
-            fh.write(text)
-    except OSError as exc:
-        raise RecordError(f"{p}: cannot be written ({exc.strerror or exc})") from None
-    return p
+    return write_peer_series(path, accel_g, dt_s, "acceleration", title)

@@ -48,7 +48,7 @@ def overhead(study_path: str, n_cases: int = 6) -> dict[str, Any]:
     """Where the time of a case goes (one process, no pool)."""
     from railquake_cli.measures import MEASURE_NAMES, MEASURE_UNITS, intensity_measures
     from railquake_cli.model.run import prepare_case
-    from railquake_cli.study.engine import condition_track, run_case
+    from railquake_cli.study.engine import condition_motion, run_case
     from railquake_cli.study.results import ResultsWriter
     from railquake_cli.study.search import find_limit
 
@@ -60,7 +60,13 @@ def overhead(study_path: str, n_cases: int = 6) -> dict[str, Any]:
     for task in tasks:
         t0 = time.perf_counter()
         case = prepare_case(
-            task.params, task.accel_g, task.dt_s, task.speed_kmh, task.period_s, task.window_s
+            task.params,
+            task.accel_g,
+            task.dt_s,
+            task.speed_kmh,
+            task.period_s,
+            task.window_s,
+            task.tail_s,
         )
         t1 = time.perf_counter()
         kernel = [0.0]
@@ -82,8 +88,13 @@ def overhead(study_path: str, n_cases: int = 6) -> dict[str, Any]:
         outcome = find_limit(evaluate, task.settings)
         t2 = time.perf_counter()
         run = outcome.payload
-        accel, dt = condition_track(run.track_accel_mps2, run.track_dt_s, task.conditioning)
-        intensity_measures(accel, dt, task.period_s, task.measure_options)
+        tr = case.track_record(run)
+        (accel, vel, disp), dt = condition_motion(
+            (tr.accel_mps2, tr.velocity_mps, tr.displacement_m), tr.dt_s, task.conditioning
+        )
+        intensity_measures(
+            accel, dt, task.period_s, task.measure_options, velocity_mps=vel, displacement_m=disp
+        )
         t3 = time.perf_counter()
         totals["case_s"] += t3 - t0
         totals["prepare_s"] += t1 - t0

@@ -212,6 +212,7 @@ class MeasuresConfig(_Strict):
     highpass_order: int = Field(default=4, ge=1, le=12)
     resample_dt_s: float | None = Field(default=None, gt=0)
     baseline: Literal["none", "demean", "linear"] = "none"
+    tail_s: float | None = Field(default=None, ge=0, le=600)
 
 
 class ExecutionConfig(_Strict):

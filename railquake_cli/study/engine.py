@@ -125,6 +125,26 @@ def condition_track(
     return np.ascontiguousarray(a), float(dt_s)
 
 
+def condition_motion(
+    track: tuple[NDArray[np.float64], ...], dt_s: float, cond: Conditioning
+) -> tuple[tuple[NDArray[np.float64], ...], float]:
+    """:func:`condition_track` applied alike to several histories of one motion (acceleration,
+    velocity, displacement): the filters are linear and time-invariant, so the conditioned
+    velocity and displacement stay those of the conditioned acceleration."""
+    out = []
+    dt = dt_s
+    for x in track:
+        y, dt = condition_track(x, dt_s, cond)
+        out.append(y)
+    return tuple(out), dt
+
+
+def as_stored(x: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The values as the results file stores them (float32), back in float64: the study measures
+    exactly what it stores, so `rq track` → `rq check` reproduces the measures."""
+    return np.asarray(np.asarray(x, dtype=np.float32), dtype=np.float64)
+
+
 def resample_factor(dt_s: float, resample_dt_s: float) -> int:
     """n with n·dt = resample_dt_s; ParameterError if it is not a whole number >= 1."""
     ratio = resample_dt_s / dt_s
@@ -153,6 +173,7 @@ class CaseTask:
     measure_options: Any  # MeasureOptions
     conditioning: Conditioning
     stop_on_exceed: bool
+    tail_s: float = 8.0
 
     @property
     def label(self) -> str:
@@ -169,7 +190,13 @@ def run_case(task: CaseTask) -> tuple[tuple[int, int, int], CaseResult]:
         from railquake_cli.model.run import prepare_case
 
         case = prepare_case(
-            task.params, task.accel_g, task.dt_s, task.speed_kmh, task.period_s, task.window_s
+            task.params,
+            task.accel_g,
+            task.dt_s,
+            task.speed_kmh,
+            task.period_s,
+            task.window_s,
+            task.tail_s,
         )
         nonconverged = [0, 0]
 
@@ -214,8 +241,19 @@ def run_case(task: CaseTask) -> tuple[tuple[int, int, int], CaseResult]:
                 ),
             )
         run = outcome.payload
-        accel, dt = condition_track(run.track_accel_mps2, run.track_dt_s, task.conditioning)
-        measures = intensity_measures(accel, dt, task.period_s, task.measure_options)
+        tr = case.track_record(run)
+        (accel, vel, disp), dt = condition_motion(
+            (tr.accel_mps2, tr.velocity_mps, tr.displacement_m), tr.dt_s, task.conditioning
+        )
+        accel, vel, disp = as_stored(accel), as_stored(vel), as_stored(disp)
+        measures = intensity_measures(
+            accel,
+            dt,
+            task.period_s,
+            task.measure_options,
+            velocity_mps=vel,
+            displacement_m=disp,
+        )
         state = CASE_CENSORED if outcome.status == "censored" else CASE_DONE
         if state == CASE_CENSORED:
             notes.insert(0, f"safe at the search bound {outcome.limit_pga_g:g} g")
@@ -225,6 +263,8 @@ def run_case(task: CaseTask) -> tuple[tuple[int, int, int], CaseResult]:
             max_qp_at_limit=outcome.max_qp_at_limit,
             measures=measures,
             track_accel_mps2=accel,
+            track_velocity_mps=vel,
+            track_displacement_m=disp,
             track_dt_s=dt,
             history=history,
             n_evaluations=outcome.n_evaluations,
@@ -320,7 +360,9 @@ def search_settings(study: Study) -> SearchSettings:
 
 
 def record_window(accel_g: NDArray[np.float64], dt_s: float, study: Study) -> tuple[float, float]:
-    """The analysed window of one record [s] (``window:``; default its Arias 5–95 % interval)."""
+    """The criterion window of one record [s] (``window:``; default its Arias 5–95 % interval;
+    ``arias_from: 0`` starts it at the record's first sample, ``arias_to: 1`` ends it at the
+    last, so both give the whole record)."""
     w = study.config.window
     if w.start_s is not None and w.duration_s is not None:
         return (float(w.start_s), float(w.start_s + w.duration_s))
@@ -328,6 +370,10 @@ def record_window(accel_g: NDArray[np.float64], dt_s: float, study: Study) -> tu
 
     sd = significant_duration(np.asarray(accel_g) * G_MPS2, dt_s, w.arias_from, w.arias_to)
     start, end = sd.t_start_s, sd.t_end_s
+    if w.arias_from == 0:
+        start = 0.0
+    if w.arias_to == 1:
+        end = (np.asarray(accel_g).size - 1) * dt_s
     if w.max_duration_s is not None:
         end = min(end, start + w.max_duration_s)
     return (float(start), float(end))
@@ -373,6 +419,8 @@ def build_tasks(study: Study, records: list[Any]) -> dict[tuple[int, int, int], 
     settings = search_settings(study)
     cond = _check_conditioning(study, records)
     stop_on_exceed = settings.method == "bisection"
+    m = study.config.measures
+    tail = float(m.tail_s) if m.tail_s is not None else 2.0 * float(m.period_max_s)
     tasks: dict[tuple[int, int, int], CaseTask] = {}
     for i, rec in enumerate(records):
         window = record_window(rec.accel_g, rec.dt_s, study)
@@ -391,6 +439,7 @@ def build_tasks(study: Study, records: list[Any]) -> dict[tuple[int, int, int], 
                     measure_options=study.measure_options,
                     conditioning=cond,
                     stop_on_exceed=stop_on_exceed,
+                    tail_s=tail,
                 )
     return tasks
 

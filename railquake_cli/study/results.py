@@ -32,7 +32,7 @@ from numpy.typing import NDArray
 from railquake_cli.errors import ResultsError
 
 FORMAT_NAME = "railquake-results"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 
 # Case states (docs/results-format.md) are defined once, in the reduce layer that reads them.
 from railquake_cli.reduce.cov import (  # noqa: E402
@@ -54,6 +54,7 @@ STATE_NAMES = {
 HISTORY_COLUMNS = ("pga_g", "max_qp", "unsafe")
 MESSAGE_BYTES = 512
 _TRACK_CHUNK = 4096
+_TRACK_DATASETS = ("track_accel_mps2", "track_velocity_mps", "track_displacement_m")
 
 # RecordMeta fields stored under /records (docs/architecture.md); missing values are stored as
 # "" (strings), -1 (integers) or NaN (floats).
@@ -94,7 +95,11 @@ class CaseResult:
     measures
         The 15 measures of the limit-state track-surface acceleration (units of MEASURE_UNITS).
     track_accel_mps2
-        Limit-state track-surface lateral absolute acceleration [m/s²] (empty when none).
+        Limit-state track-surface lateral absolute acceleration [m/s²] (empty when none): the
+        whole record from its first sample, plus the free-vibration tail.
+    track_velocity_mps, track_displacement_m
+        Its absolute velocity [m/s] and displacement [m] (ground + bridge relative), same
+        samples.
     track_dt_s
         Its sample interval [s] (NaN when none).
     history
@@ -114,6 +119,8 @@ class CaseResult:
     track_accel_mps2: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
     track_dt_s: float = float("nan")
     history: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 3)))
+    track_velocity_mps: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    track_displacement_m: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
     n_evaluations: int = 0
     wall_s: float = 0.0
     message: str = ""
@@ -228,6 +235,26 @@ class StudyResults:
                 f"{', '.join(f'{v:g}' for v in self.periods_s)}"
             )
         return ids.index(record_id), j, k
+
+    def track_motion(
+        self, i: int, j: int, k: int
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], float]:
+        """The limit-state track-surface lateral absolute motion of case (i, j, k).
+
+        Returns
+        -------
+        (accel_mps2, velocity_mps, displacement_m, dt_s)
+            The whole record plus its tail (empty for cases without a limit state) and the
+            time step [s]; the values are the stored float32 ones.
+        """
+        with _open_read(self.path) as f:
+            cases = f["cases"]
+            n = int(cases["track_npts"][i, j, k])
+            dt = float(cases["track_dt_s"][i, j, k])
+            out = [
+                np.asarray(cases[name][i, j, k, :n], dtype=np.float64) for name in _TRACK_DATASETS
+            ]
+        return out[0], out[1], out[2], dt
 
     def track_accel(self, i: int, j: int, k: int) -> tuple[NDArray[np.float64], float]:
         """The limit-state track-surface lateral absolute acceleration of case (i, j, k).
@@ -354,8 +381,18 @@ def _read(path: Path, f: Any) -> StudyResults:
         )
     version = int(f.attrs["format_version"])
     if version != FORMAT_VERSION:
+        hint = (
+            " (version 1 stored the criterion window's track acceleration integrated from rest, "
+            "whose PV, PD and long-period measures are wrong: rerun the study with "
+            "`rq run STUDY.yaml --fresh` to get whole-record track records)"
+            if version == 1
+            else " (written by a newer rq: upgrade rq to read it)"
+            if version > FORMAT_VERSION
+            else ""
+        )
         raise ResultsError(
-            f"{path}: results format version {version}, this rq reads version {FORMAT_VERSION}"
+            f"{path}: results format version {version}, this rq reads version "
+            f"{FORMAT_VERSION}{hint}"
         )
     axes = f["axes"]
     measures = tuple(_text(m) for m in axes["measure"][:])
@@ -659,11 +696,21 @@ class ResultsWriter:
         hist[: history.shape[0]] = history
         c["history"][i, j, k, :, :] = hist
         accel = np.asarray(result.track_accel_mps2, dtype=np.float64).ravel()
-        ta = c["track_accel_mps2"]
-        if accel.size > ta.shape[3]:
-            ta.resize(accel.size, axis=3)
-        if accel.size:
-            ta[i, j, k, : accel.size] = accel
+        motion = {"track_accel_mps2": accel}
+        for name, values in (
+            ("track_velocity_mps", result.track_velocity_mps),
+            ("track_displacement_m", result.track_displacement_m),
+        ):
+            arr = np.asarray(values, dtype=np.float64).ravel()
+            if arr.size not in (0, accel.size):
+                raise ValueError(f"write_case: {name} has {arr.size} samples, accel {accel.size}")
+            motion[name] = arr if arr.size else np.full(accel.size, np.nan)
+        for name, arr in motion.items():
+            ta = c[name]
+            if arr.size > ta.shape[3]:
+                ta.resize(arr.size, axis=3)
+            if arr.size:
+                ta[i, j, k, : arr.size] = arr
         c["track_npts"][i, j, k] = accel.size
         c["track_dt_s"][i, j, k] = result.track_dt_s
         # the other datasets must reach the file before the state says the case is finished
@@ -806,24 +853,30 @@ def _create_layout(
     hi.attrs["units"] = np.array(["g", "1", "1"], dtype=h5py.string_dtype())
     make("track_npts", np.int32, 0, "1")
     make("track_dt_s", np.float64, np.nan, "s")
-    ta = cases.create_dataset(
-        "track_accel_mps2",
-        shape=shape + (0,),
-        maxshape=shape + (None,),
-        dtype=np.float64,
-        chunks=(1, 1, 1, _TRACK_CHUNK),
-        fillvalue=np.nan,
-        compression="gzip",
-        compression_opts=4,
-        shuffle=True,
-    )
-    for axis in range(3):
-        ta.dims[axis].attach_scale(scales[axis])
-    ta.attrs["units"] = "m/s^2"
-    ta.attrs["long_name"] = (
-        "limit-state track-surface lateral absolute acceleration; "
-        "the first track_npts samples of each case are valid, at track_dt_s"
-    )
+    for name, unit, what in (
+        ("track_accel_mps2", "m/s^2", "acceleration"),
+        ("track_velocity_mps", "m/s", "velocity"),
+        ("track_displacement_m", "m", "displacement"),
+    ):
+        ta = cases.create_dataset(
+            name,
+            shape=shape + (0,),
+            maxshape=shape + (None,),
+            dtype=np.float32,
+            chunks=(1, 1, 1, _TRACK_CHUNK),
+            fillvalue=np.nan,
+            compression="gzip",
+            compression_opts=4,
+            shuffle=True,
+        )
+        for axis in range(3):
+            ta.dims[axis].attach_scale(scales[axis])
+        ta.attrs["units"] = unit
+        ta.attrs["long_name"] = (
+            f"limit-state track-surface lateral absolute {what} over the whole record from its "
+            "first sample plus the free-vibration tail; the first track_npts samples of each "
+            "case are valid, at track_dt_s"
+        )
     prov = f.create_group("provenance")
     prov.create_dataset(
         "sessions", shape=(0,), maxshape=(None,), dtype=_SESSION_DTYPE, chunks=(16,)
@@ -879,7 +932,8 @@ def _rebuild(path: Path) -> None:
                 finished = state != CASE_PENDING
                 n_track = int(scases["track_accel_mps2"].shape[3])
                 if n_track:
-                    dcases["track_accel_mps2"].resize(n_track, axis=3)
+                    for name in _TRACK_DATASETS:
+                        dcases[name].resize(n_track, axis=3)
                 for i in range(state.shape[0]):
                     if not finished[i].any():
                         continue
@@ -895,9 +949,8 @@ def _rebuild(path: Path) -> None:
                         dcases[name][i] = block
                     if n_track:
                         for j, k in zip(*np.nonzero(mask), strict=True):
-                            dcases["track_accel_mps2"][i, j, k, :] = scases["track_accel_mps2"][
-                                i, j, k, :
-                            ]
+                            for name in _TRACK_DATASETS:
+                                dcases[name][i, j, k, :] = scases[name][i, j, k, :]
                 sessions = src["provenance"]["sessions"][...]
                 for n in range(sessions.shape[0]):
                     if sessions[n]["status"] == b"running":

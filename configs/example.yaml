@@ -4,7 +4,9 @@
 # It is the reference study's method at a reduced size: 8 records (one component of 8 different
 # earthquakes), 2 speeds, 3 bridge periods — one period in each of the reference study's bands
 # (0.1–0.5 s: HI best; 0.5–1.3 s: PSD; 1.3–1.9 s: PD) — 6 halvings, the default 8-car train, and
-# the Arias 5–95 % window capped at 10 s. 48 cases, about 8 model runs each. Timing on the
+# the Arias 5–95 % window capped at 10 s (the default criterion window is the whole record:
+# about 3x the cost; see docs/config.md, "The criterion window's default, by evidence", for what
+# the cap changes). The limit state's track record is the whole record either way. 48 cases, about 8 model runs each. Timing on the
 # 2-core machine: docs/performance.md ("Study engine"). Everything not given here takes its
 # default (docs/config.md).
 name: example
@@ -34,7 +36,9 @@ search:
   on_safe_at_bound: censor
 
 window:
-  max_duration_s: 10  # Arias 5–95 % interval, at most 10 s of it
+  arias_from: 0.05    # the Arias 5–95 % interval, at most 10 s of it (for speed)
+  arias_to: 0.95
+  max_duration_s: 10
 
 execution:
   workers: 2

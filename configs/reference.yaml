@@ -10,8 +10,8 @@
 # collapse assessment rather than spread. Its COVs and rankings are therefore not the paper's
 # numbers. To run the paper's selection on your own PEER download, see configs/peer-template.yaml.
 #
-# Size: 44 × 7 × 10 = 3080 cases, ~10 runs each of the Arias 5–95 % window (median ~11 s, longest
-# ~51 s). Estimated time: docs/performance.md ("Study engine"). Run it unattended:
+# Size: 44 × 7 × 10 = 3080 cases, ~10 runs each over the whole record (the default criterion
+# window: 20–90 s, mean ~44 s, plus the 1 s pre-roll). Estimated time: docs/performance.md ("Study engine"). Run it unattended:
 #   rq run configs/reference.yaml -o out/reference.h5 -j 2 --max-time 8h --log out/reference.log
 # and again (from cron, docs/cron.md) until `rq status out/reference.h5` says complete.
 name: reference
@@ -35,7 +35,7 @@ search:
   on_safe_at_bound: censor
   check_zero: true
 
-# window: the default, each record's Arias 5–95 % interval after a 1 s pre-roll
+# window: the default, each record's whole record after a 1 s pre-roll (docs/config.md)
 
 execution:
   workers: 2

@@ -232,3 +232,19 @@ def test_reader_errors_name_the_file(tmp_path):
         del f["cases/limit_pga_g"]
     with pytest.raises(ResultsError, match=r"broken\.h5: corrupt"):
         read_results(broken)
+
+
+def test_older_format_version_is_refused_with_what_to_do(tmp_path):
+    """A version-1 file (windowed track records integrated from rest) is refused by name, with
+    the command that makes a version-2 file; a newer one asks for a newer rq."""
+    for version, hint in ((1, r"rerun the study with `rq run STUDY.yaml --fresh`"), (9, "upgrade")):
+        old = tmp_path / f"v{version}.h5"
+        _create(old).close()
+        with h5py.File(old, "r+") as f:
+            f.attrs["format_version"] = version
+        with pytest.raises(
+            ResultsError, match=rf"v{version}\.h5: results format version {version}"
+        ):
+            read_results(old)
+        with pytest.raises(ResultsError, match=hint):
+            read_results(old)

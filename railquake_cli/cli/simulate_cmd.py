@@ -65,8 +65,9 @@ def simulate(
     as_json,
 ):
     """One train–bridge–earthquake run: the record scaled to PGA, the train at SPEED on a
-    bridge of period T1. The window defaults to the record's Arias 5–95 % interval (or the
-    study's window settings when STUDY.yaml is given).
+    bridge of period T1. The criterion window defaults to the whole record (or the study's
+    window settings when STUDY.yaml is given); --window-start / --duration set it in record
+    time (--duration alone: that long from the window's default start).
 
     \b
     Example:

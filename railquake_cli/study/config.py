@@ -177,12 +177,12 @@ class SearchConfig(_Strict):
 
 
 class WindowConfig(_Strict):
-    """The analysed part of each record (after the pre-roll)."""
+    """The criterion window of each record (after the pre-roll); default the whole record."""
 
     start_s: float | None = Field(default=None, ge=0)
     duration_s: float | None = Field(default=None, gt=0)
-    arias_from: float = Field(default=0.05, ge=0, lt=1)
-    arias_to: float = Field(default=0.95, gt=0, le=1)
+    arias_from: float = Field(default=0.0, ge=0, lt=1)
+    arias_to: float = Field(default=1.0, gt=0, le=1)
     max_duration_s: float | None = Field(default=None, gt=0)
     preroll_s: float | None = Field(default=None, ge=0)
 
@@ -191,7 +191,9 @@ class WindowConfig(_Strict):
         if (self.start_s is None) != (self.duration_s is None):
             raise ValueError("give both start_s and duration_s (a fixed window) or neither")
         if self.start_s is not None and self.max_duration_s is not None:
-            raise ValueError("max_duration_s applies to the Arias window only")
+            raise ValueError(
+                "max_duration_s applies to the Arias (or whole-record) window only, not a fixed one"
+            )
         if not self.arias_from < self.arias_to:
             raise ValueError("arias_from must be less than arias_to")
         return self
@@ -674,7 +676,7 @@ def _check_window(window: WindowConfig, records: Sequence[StudyRecord], src: _So
             raise src.error(
                 ("window", "duration_s"),
                 f"the window ends at {end:g} s but record {r.meta.id} lasts {length:g} s; "
-                "expected start_s + duration_s within every record (or the default Arias window)",
+                "expected start_s + duration_s within every record (or the default: the whole record)",
             )
 
 

@@ -359,24 +359,40 @@ def search_settings(study: Study) -> SearchSettings:
     )
 
 
-def record_window(accel_g: NDArray[np.float64], dt_s: float, study: Study) -> tuple[float, float]:
-    """The criterion window of one record [s] (``window:``; default its Arias 5–95 % interval;
-    ``arias_from: 0`` starts it at the record's first sample, ``arias_to: 1`` ends it at the
-    last, so both give the whole record)."""
-    w = study.config.window
+def criterion_window(
+    accel_g: NDArray[np.float64], dt_s: float, w: Any, duration_s: float | None = None
+) -> tuple[float, float]:
+    """The criterion window of one record [s] from a ``window:`` section (``WindowConfig``).
+
+    A fixed ``start_s`` / ``duration_s`` window as given; otherwise the Husid interval from
+    ``arias_from`` to ``arias_to`` (default 0 and 1: the whole record; ``arias_from: 0`` starts
+    it at the record's first sample and ``arias_to: 1`` ends it at its last), capped at
+    ``max_duration_s`` from its start, or ending ``duration_s`` after its start when that is
+    given (``rq simulate --duration``)."""
     if w.start_s is not None and w.duration_s is not None:
         return (float(w.start_s), float(w.start_s + w.duration_s))
     from railquake_cli.measures import significant_duration
 
-    sd = significant_duration(np.asarray(accel_g) * G_MPS2, dt_s, w.arias_from, w.arias_to)
-    start, end = sd.t_start_s, sd.t_end_s
-    if w.arias_from == 0:
-        start = 0.0
-    if w.arias_to == 1:
-        end = (np.asarray(accel_g).size - 1) * dt_s
-    if w.max_duration_s is not None:
+    acc = np.asarray(accel_g, dtype=np.float64)
+    total = (acc.size - 1) * dt_s
+    start, end = 0.0, total
+    if w.arias_from > 0 or w.arias_to < 1:
+        sd = significant_duration(acc * G_MPS2, dt_s, w.arias_from, w.arias_to)
+        if w.arias_from > 0:
+            start = sd.t_start_s
+        if w.arias_to < 1:
+            end = sd.t_end_s
+    if duration_s is not None:
+        end = start + duration_s
+    elif w.max_duration_s is not None:
         end = min(end, start + w.max_duration_s)
     return (float(start), float(end))
+
+
+def record_window(accel_g: NDArray[np.float64], dt_s: float, study: Study) -> tuple[float, float]:
+    """The criterion window of one record [s] (the study's ``window:``; see
+    :func:`criterion_window`)."""
+    return criterion_window(accel_g, dt_s, study.config.window)
 
 
 def _load_records(study: Study) -> list[Any]:

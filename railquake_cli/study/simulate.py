@@ -24,7 +24,6 @@ def simulate_one(
     histories: bool = True,
 ) -> tuple[Any, Any, dict[str, Any]]:
     """Return (PreparedCase, RunResult, meta) of one run."""
-    from railquake_cli.measures import significant_duration
     from railquake_cli.model.params import ModelParams
     from railquake_cli.model.run import prepare_case
     from railquake_cli.records import load_record
@@ -72,22 +71,14 @@ def simulate_one(
     acc = np.asarray(rec.accel_g, dtype=float)
     dt = rec.meta.dt_s
     total = (acc.size - 1) * dt
-    if (
-        window_start_s is None
-        and duration_s is None
-        and window_cfg is not None
-        and (window_cfg.start_s is not None)
-    ):
-        window_start_s, duration_s = window_cfg.start_s, window_cfg.duration_s
     if window_start_s is None:
-        lo, hi = (
-            (0.05, 0.95) if window_cfg is None else (window_cfg.arias_from, window_cfg.arias_to)
-        )
-        sd = significant_duration(acc, dt, lo, hi)
-        t0 = sd.t_start_s
-        t1 = sd.t_end_s if duration_s is None else t0 + duration_s
-        if duration_s is None and window_cfg is not None and window_cfg.max_duration_s:
-            t1 = min(t1, t0 + window_cfg.max_duration_s)
+        from railquake_cli.study.config import WindowConfig
+        from railquake_cli.study.engine import criterion_window
+
+        w = window_cfg if window_cfg is not None else WindowConfig()
+        if duration_s is not None and w.start_s is not None:
+            w = w.model_copy(update={"start_s": None, "duration_s": None})
+        t0, t1 = criterion_window(acc, dt, w, duration_s)
     else:
         t0 = window_start_s
         t1 = total if duration_s is None else t0 + duration_s

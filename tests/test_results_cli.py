@@ -502,3 +502,41 @@ def test_help_ends_with_an_example(runner, command):
     text = run(runner, [command, "--help"]).output
     assert "Example:" in text
     assert text.rstrip().splitlines()[-1].strip().startswith("rq ")
+
+
+def test_velocity_and_displacement_files_are_checked(runner, consistent, tmp_path):
+    """--velocity / --displacement go together, must match the acceleration's samples, and
+    `rq track` refuses to write them for a case that holds none."""
+    from railquake_cli.records import write_peer_series
+
+    raw = raw_track_accel(1, 1)
+    at2 = tmp_path / "deck.AT2"
+    write_at2(at2, raw / G_MPS2, TRACK_DT_S, title="deck")
+    vt2 = tmp_path / "deck.VT2"
+    write_peer_series(vt2, np.zeros(raw.size), TRACK_DT_S, "velocity")
+    short = tmp_path / "short.DT2"
+    write_peer_series(short, np.zeros(raw.size - 1), TRACK_DT_S, "displacement")
+    common = ["--period", "0.7", "--speed", "300", "--results", str(consistent)]
+    res = run(runner, ["check", str(at2), "--velocity", str(vt2)] + common, code=2)
+    assert "--velocity and --displacement go together" in res.stderr
+    res = run(
+        runner,
+        ["check", str(at2), "--velocity", str(vt2), "--displacement", str(short)] + common,
+        code=2,
+    )
+    assert "short.DT2" in res.stderr and f"expected the acceleration record's {raw.size}" in (
+        res.stderr
+    )
+    res = run(
+        runner,
+        ["check", str(at2), "--velocity", str(vt2), "--displacement", str(vt2)] + common,
+        code=2,
+    )
+    assert "deck.VT2: line 3" in res.stderr
+    args = ["track", str(consistent), "--record", "REC0", "--speed", "300", "--period", "0.7"]
+    res = run(
+        runner,
+        args + ["-o", str(tmp_path / "t.AT2"), "--velocity", str(tmp_path / "t.VT2")],
+        code=2,
+    )
+    assert "holds no track velocity" in res.stderr

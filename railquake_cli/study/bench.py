@@ -47,7 +47,6 @@ def _tasks(study_path: str, n_cases: int, method: str | None = None) -> list[Any
 def overhead(study_path: str, n_cases: int = 6) -> dict[str, Any]:
     """Where the time of a case goes (one process, no pool)."""
     from railquake_cli.measures import MEASURE_NAMES, MEASURE_UNITS, intensity_measures
-    from railquake_cli.model.run import prepare_case
     from railquake_cli.study.engine import condition_motion, run_case
     from railquake_cli.study.results import ResultsWriter
     from railquake_cli.study.search import find_limit
@@ -59,15 +58,7 @@ def overhead(study_path: str, n_cases: int = 6) -> dict[str, Any]:
     results = []
     for task in tasks:
         t0 = time.perf_counter()
-        case = prepare_case(
-            task.params,
-            task.accel_g,
-            task.dt_s,
-            task.speed_kmh,
-            task.period_s,
-            task.window_s,
-            task.tail_s,
-        )
+        case = task.prepare()
         t1 = time.perf_counter()
         kernel = [0.0]
         call = [0.0]

@@ -179,6 +179,20 @@ class CaseTask:
     def label(self) -> str:
         return f"{self.record_id} {self.speed_kmh:g} km/h T1 {self.period_s:g} s"
 
+    def prepare(self) -> Any:
+        """The case's :class:`~railquake_cli.model.run.PreparedCase`."""
+        from railquake_cli.model.run import prepare_case
+
+        return prepare_case(
+            self.params,
+            self.accel_g,
+            self.dt_s,
+            self.speed_kmh,
+            self.period_s,
+            self.window_s,
+            self.tail_s,
+        )
+
 
 def run_case(task: CaseTask) -> tuple[tuple[int, int, int], CaseResult]:
     """Run one case's limit search; never raises (a failure is a failed CaseResult)."""
@@ -187,17 +201,8 @@ def run_case(task: CaseTask) -> tuple[tuple[int, int, int], CaseResult]:
     notes: list[str] = []
     try:
         from railquake_cli.measures import intensity_measures
-        from railquake_cli.model.run import prepare_case
 
-        case = prepare_case(
-            task.params,
-            task.accel_g,
-            task.dt_s,
-            task.speed_kmh,
-            task.period_s,
-            task.window_s,
-            task.tail_s,
-        )
+        case = task.prepare()
         nonconverged = [0, 0]
 
         def evaluate(pga_g: float) -> tuple[bool, float, Any]:

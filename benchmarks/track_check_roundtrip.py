@@ -33,7 +33,8 @@ def main(path: str) -> dict[str, object]:
             v, t1 = f"{res.speeds_kmh[j]:g}", f"{res.periods_s[k]:g}"
             files = [str(Path(tmp) / f"c.{ext}") for ext in ("AT2", "VT2", "DT2")]
             args = ["track", path, "--record", rid, "--speed", v, "--period", t1, "-o", files[0]]
-            out = runner.invoke(cli, args + ["--velocity", files[1], "--displacement", files[2]])
+            vd_out = ["--velocity", files[1], "--displacement", files[2], "--force"]
+            out = runner.invoke(cli, args + vd_out)
             assert out.exit_code == 0, out.output
             base = ["check", files[0], "--period", t1, "--speed", v, "--results", path, "--json"]
             vd = ["--velocity", files[1], "--displacement", files[2]]

@@ -56,7 +56,7 @@ def test_round_trip_bit_exact(tmp_path_factory, kind, values, dt, title):
     assert write_peer_series(path, arr, dt, kind, title=title) == path
     raw = path.read_bytes()
     assert raw.count(b"\r\n") == raw.count(b"\n")  # CRLF only
-    back, dt_back, title_back = read_peer_series(path, kind)
+    back, dt_back, title_back = read_peer_series(path, kind, check_bounds=False)
     assert back.dtype == np.float64
     assert _bits_equal(back, arr)  # including the sign of zero
     assert dt_back == dt
@@ -79,7 +79,7 @@ def test_layout_and_edge_values(tmp_path, kind):
         ]
         assert len(lines) == 4 + math.ceil(n / 5) + 1 and lines[-1] == ""
         assert all(len(line.split()) == 5 for line in lines[4:-2])
-        back, dt, title = read_peer_series(path, kind)
+        back, dt, title = read_peer_series(path, kind, check_bounds=False)
         assert _bits_equal(back, arr[:n]) and dt == 0.005 and title == "Q, 1"
 
 

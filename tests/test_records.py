@@ -157,7 +157,7 @@ def test_at2_round_trip_file_exact(tmp_path_factory, values, dt, title):
     accel = np.array(values, dtype=np.float64)
     write_at2(path, accel, dt, title=title)
     assert b"\r\n" in path.read_bytes()
-    rec = read_at2(path)
+    rec = read_at2(path, check_bounds=False)  # the format reads any finite value
     assert rec.dt_s == dt and rec.npts == accel.size and rec.meta.rsn == 7
     assert np.array_equal(rec.accel_g.view(np.int64), accel.view(np.int64))
 
@@ -179,7 +179,7 @@ def test_round_trip_edge_values(tmp_path):
     )
     for n in (1, 4, 5, 6, 10):
         path = write_at2(tmp_path / f"e{n}.AT2", accel[:n], 0.005)
-        rec = read_at2(path)
+        rec = read_at2(path, check_bounds=False)
         assert np.array_equal(rec.accel_g.view(np.int64), accel[:n].view(np.int64))
         lines = path.read_bytes().split(b"\r\n")
         assert len(lines) == 4 + math.ceil(n / 5) + 1 and lines[-1] == b""

@@ -189,3 +189,36 @@ def test_illinois_with_infinite_qp_on_the_unsafe_side():
     out = find_limit(ev, SearchSettings(method="illinois", steps=8))
     assert out.bracket_g[0] <= 0.37 <= out.bracket_g[1]
     assert_bracket(out, ev, 1 / 256)
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    threshold=st.floats(0.004, 0.995),
+    p=st.floats(0.4, 3.0),
+    steps=st.integers(4, 12),
+    tol=st.sampled_from([0.01, 0.02, 0.05, 0.1]),
+)
+def test_relative_tolerance_gives_every_limit_the_same_relative_resolution(
+    threshold, p, steps, tol
+):
+    """Bisection to a relative bracket width: the bracket holds the threshold, is at most tol
+    wide relative to its lower end (or pga_max/2**steps wide when the limit is below that),
+    and the evaluations stay within the results file's capacity."""
+    ev = power_law(threshold, p)
+    s = SearchSettings(steps=steps, pga_max_g=1.0, relative_tolerance=tol)
+    out = find_limit(ev, s)
+    lo, hi = out.bracket_g
+    assert out.status == "done" and lo <= threshold <= hi
+    assert ev(lo)[0] is False and ev(hi)[0] is True and out.limit_pga_g == lo
+    if lo > 0:
+        assert (hi - lo) / lo <= tol * (1 + 1e-12)
+    else:
+        assert hi <= 1.0 / 2**steps * (1 + 1e-12)
+    assert out.n_evaluations <= s.max_evaluations
+
+
+def test_relative_tolerance_settings_are_checked():
+    with pytest.raises(ValueError, match="relative_tolerance"):
+        SearchSettings(relative_tolerance=1.5)
+    with pytest.raises(ValueError, match="bisection"):
+        SearchSettings(method="illinois", relative_tolerance=0.05)

@@ -35,6 +35,13 @@ def car():
     return build_car(TRAIN)
 
 
+@pytest.fixture(scope="module")
+def suspension_car():
+    # the suspension alone: gravity stiffness (on by default) is not PSD and resists a rigid roll
+    # about rail level, as it should; it is tested in tests/test_lateral_gravity.py
+    return build_car(dataclasses.replace(TRAIN, gravity_stiffness=False))
+
+
 def test_layout_and_names(car):
     assert car.M.shape == car.K.shape == car.C.shape == (31, 31)
     assert car.dof_names[:5] == ("body.y", "body.z", "body.phi", "body.psi", "body.theta")
@@ -66,8 +73,8 @@ def test_mass_matrix_diagonal_positive(car):
 
 
 @pytest.mark.parametrize("which", ["K", "C"])
-def test_stiffness_damping_symmetric_psd(car, which):
-    A = getattr(car, which)
+def test_stiffness_damping_symmetric_psd(suspension_car, which):
+    A = getattr(suspension_car, which)
     assert np.max(np.abs(A - A.T)) <= SYMMETRY_TOL * np.max(np.abs(A))
     ev = np.linalg.eigvalsh(A)
     assert ev.min() >= -PSD_TOL * ev.max()
@@ -97,7 +104,8 @@ def _rigid_motion(car, kind: str) -> np.ndarray:
 
 
 @pytest.mark.parametrize("kind", ["y", "z", "roll", "yaw"])
-def test_rigid_motion_produces_no_suspension_force(car, kind):
+def test_rigid_motion_produces_no_suspension_force(suspension_car, kind):
+    car = suspension_car
     q = _rigid_motion(car, kind)
     for A in (car.K, car.C):
         assert np.max(np.abs(A @ q)) <= RIGID_MOTION_TOL * np.max(np.abs(A)) * np.max(np.abs(q))

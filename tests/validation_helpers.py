@@ -197,7 +197,8 @@ def drive_kernel(
         int(bridge.vert_offset), int(bridge.n_vert), bridge.vert_scale, int(bridge.tors_offset),
         int(bridge.n_tors), bridge.tors_scale, np.ascontiguousarray(obs, dtype=np.float64),
         np.zeros(nm), np.zeros(nm), irr, 0.0, float(irregularity_dx_m),
-        limits, 1, False, float(sol.tolerance_N), int(sol.max_iterations), float(sol.divergence_m),
+        limits, 1, 1, False, float(sol.tolerance_N), int(sol.max_iterations),
+        float(sol.divergence_m),
         0, 0, tacc, tvel, tdisp, tw, np.zeros((3, nm)), ns, True, hq, hp, hdy, hbody,
     )  # fmt: skip
     track = tacc / np.where(tw > 0, tw, 1.0)

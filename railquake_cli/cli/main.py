@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import inspect
 import os
+import sys
 import traceback
 
 # One BLAS thread per process (set before numpy loads): parallelism comes from study workers,
@@ -48,6 +49,14 @@ class RqGroup(click.Group):
                 code = EXIT_RUN_FAILED
             message = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
             click.echo(f"rq: error: {message}", err=True)
+            real_stderr = sys.__stderr__
+            if getattr(exc, "hdf5_unclosed", False) and real_stderr is not None:
+                if sys.stderr is real_stderr:
+                    # a results file HDF5 could not close (full disk): its exit-time flush
+                    # would crash the process; the finished cases are already safe in the file
+                    sys.stdout.flush()
+                    real_stderr.flush()
+                    os._exit(code)
             ctx.exit(code)
         except Exception as exc:  # a bug: say so in one line, exit 1; --debug shows where
             debug = bool((ctx.obj or {}).get("debug")) or os.environ.get("RQ_DEBUG") == "1"

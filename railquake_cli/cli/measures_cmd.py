@@ -47,7 +47,7 @@ def measures_command(record: str, period_s: float, as_json: bool) -> None:
     m/s, m as listed. See docs/measures.md.
     """
     from railquake_cli import G_MPS2
-    from railquake_cli.errors import ParameterError
+    from railquake_cli.errors import ParameterError, RecordError
     from railquake_cli.measures import (
         MEASURE_DESCRIPTIONS,
         MEASURE_NAMES,
@@ -62,7 +62,10 @@ def measures_command(record: str, period_s: float, as_json: bool) -> None:
     accel_mps2 = rec.accel_g * G_MPS2
     dt_s = rec.meta.dt_s
     options = MeasureOptions()
-    values = intensity_measures(accel_mps2, dt_s, period_s, options)
+    try:
+        values = intensity_measures(accel_mps2, dt_s, period_s, options)
+    except ParameterError as exc:  # e.g. a one-sample record: name the record's file
+        raise RecordError(f"{rec.meta.path or record}: {exc}") from None
     try:
         sig = significant_duration(accel_mps2, dt_s)
         sig_d: dict[str, float] | None = {

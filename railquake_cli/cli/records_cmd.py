@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any
 
 import click
 import numpy as np
 
 from railquake_cli import G_MPS2
+from railquake_cli.cli.outpath import force_option, guard_output
 from railquake_cli.cli.output import (
     csv_option,
     info,
@@ -18,7 +20,7 @@ from railquake_cli.cli.output import (
     print_table,
     warn,
 )
-from railquake_cli.errors import InputError, ParameterError
+from railquake_cli.errors import InputError, ParameterError, RecordError
 from railquake_cli.records import Record, RecordMeta, load_record, open_source, write_at2
 from railquake_cli.records.selection import (
     DEFAULT_DISTANCE_EDGES_KM,
@@ -147,10 +149,20 @@ def records_group() -> None:
 @click.argument("source")
 @catalogue_option
 @vertical_option
+@click.option(
+    "--strict",
+    is_flag=True,
+    help="Refuse the folder when a file in it cannot be read (default: report and skip it).",
+)
 @json_option
 @csv_option
 def list_cmd(
-    source: str, catalogue: str | None, include_vertical: bool, as_json: bool, as_csv: bool
+    source: str,
+    catalogue: str | None,
+    include_vertical: bool,
+    strict: bool,
+    as_json: bool,
+    as_csv: bool,
 ) -> None:
     """List the records of SOURCE with their metadata and PGA.
 
@@ -165,9 +177,27 @@ def list_cmd(
       rq records list peer:records/mine --catalogue records/mine/_SearchResults.csv --csv
     """
     src = open_source(source, catalogue=catalogue, include_vertical=include_vertical)
-    metas = src.list()
-    rows: list[tuple[RecordMeta, Record]] = [(m, src.load(m.id)) for m in metas]
+    skipping = not strict and hasattr(src, "skipped_bad")
+    metas = src.list(skip_bad=True) if skipping else src.list()  # type: ignore[call-arg]
+    bad: list[str] = list(getattr(src, "skipped_bad", []))
+    rows: list[tuple[RecordMeta, Record]] = []
+    for m in metas:
+        try:
+            rows.append((m, src.load(m.id)))
+        except RecordError as exc:
+            if not skipping:
+                raise
+            bad.append(str(exc))
     _skipped_note(src)
+    if bad and not rows:  # nothing readable: the folder is bad input, say why
+        raise RecordError(bad[0])
+    for message in bad:
+        warn(f"skipped: {message}")
+    if bad:
+        warn(
+            f"{src.spec}: skipped {len(bad)} unreadable file{'s' if len(bad) != 1 else ''} "
+            "(--strict refuses the folder instead)"
+        )
     if as_json:
         print_json(
             {
@@ -178,6 +208,7 @@ def list_cmd(
                     {**rec.meta.to_dict(), "duration_s": rec.duration_s, "pga_g": rec.pga_g}
                     for _, rec in rows
                 ],
+                "skipped": bad,
             }
         )
         return
@@ -291,6 +322,7 @@ def show_cmd(name: str, record_id: str | None, catalogue: str | None, as_json: b
 @click.option(
     "--plot", type=click.Path(dir_okay=False), default=None, help="Also draw the chart (PNG)."
 )
+@force_option
 @json_option
 def select_cmd(
     source: str,
@@ -305,6 +337,7 @@ def select_cmd(
     one_per_rsn: bool,
     output: str,
     plot: str | None,
+    force: bool,
     as_json: bool,
 ) -> None:
     """Cloud-chart selection: draw N records at random from each magnitude x distance bin.
@@ -319,6 +352,11 @@ def select_cmd(
       rq records select peer:records/mine --per-bin 27 --seed 2021 \\
           --distance epicentral -o records/mine.yaml --plot records/mine.png
     """
+    for option, target in (("-o", output), ("--plot", plot)):
+        if target is not None:  # (the selection writer creates a missing folder)
+            guard_output(target, option, force=force, make_parent=True)
+    if plot is not None and Path(plot).absolute() == Path(output).absolute():
+        raise InputError(f"--plot {plot}: the same file as -o {output}; name two files")
     src = open_source(source, catalogue=catalogue, include_vertical=include_vertical)
     metas = src.list()
     _skipped_note(src)
@@ -367,8 +405,14 @@ def select_cmd(
 )
 @click.option("--scale", type=float, default=None, help="Multiply every sample by this factor.")
 @click.option("--pga", "pga_g", type=float, default=None, help="Scale to this PGA [g].")
+@force_option
 def export_cmd(
-    name: str, catalogue: str | None, output: str, scale: float | None, pga_g: float | None
+    name: str,
+    catalogue: str | None,
+    output: str,
+    scale: float | None,
+    pga_g: float | None,
+    force: bool,
 ) -> None:
     """Write a record (optionally scaled) as a PEER .AT2 file (NGA-West2 header, exact values).
 
@@ -379,6 +423,7 @@ def export_cmd(
     """
     if scale is not None and pga_g is not None:
         raise InputError("--scale and --pga: give one of them, not both")
+    guard_output(output, "-o", force=force)
     rec = load_record(name, catalogue=catalogue)
     factor = 1.0
     if pga_g is not None:

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any
 
 import click
 
+from railquake_cli.cli.outpath import force_option, guard_output, guard_outputs
 from railquake_cli.cli.output import (
     csv_option,
     format_value,
@@ -95,7 +96,11 @@ def _warn_about_cases(res: StudyResults) -> None:
 
 
 def reduce_results(
-    res: StudyResults, speed_kmh: float | None = None, max_bands: int = 3
+    res: StudyResults,
+    speed_kmh: float | None = None,
+    max_bands: int = 3,
+    n_bootstrap: int = 0,
+    seed: int = 0,
 ) -> StudyReduction:
     """All reductions of a results file (over one speed, or all)."""
     from railquake_cli.reduce import reduce_study
@@ -109,6 +114,8 @@ def reduce_results(
         res.units,
         max_bands=max_bands,
         speed_kmh=speed_kmh,
+        n_bootstrap=n_bootstrap,
+        seed=seed,
     )
 
 
@@ -183,28 +190,94 @@ max_bands_option = click.option(
     help="Only this studied speed [km/h] (rankings and bands then use it alone).",
 )
 @max_bands_option
+@click.option(
+    "--bootstrap",
+    "n_bootstrap",
+    type=click.IntRange(min=0, max=100_000),
+    default=2000,
+    show_default=True,
+    metavar="N",
+    help="Record resamples for the 90 % COV intervals, the chance of ranking first and the ties "
+    "(0: none).",
+)
+@click.option(
+    "--seed",
+    "seed",
+    type=click.IntRange(min=0),
+    default=0,
+    show_default=True,
+    metavar="S",
+    help="Seed of the resampling (the same seed gives the same intervals).",
+)
 @json_option
 @csv_option
 def rank_command(
-    results: str, speed_kmh: float | None, max_bands: int, as_json: bool, as_csv: bool
+    results: str,
+    speed_kmh: float | None,
+    max_bands: int,
+    n_bootstrap: int,
+    seed: int,
+    as_json: bool,
+    as_csv: bool,
 ) -> None:
-    """COV of every measure per (speed, period), the ranking per period, recommended bands.
+    """COV of every measure per (speed, period), the ranking per period, recommended bands,
+    and how sure each is.
 
     COV = sample standard deviation (ddof 1) / mean of a measure's limit-state values over the
     records whose search ended in a limit (censored and failed cases are left out and counted).
     The ranking per period orders the measures by their mean COV over speeds (ties: mean rank),
     as the reference study's Figure 8. The bands split the studied periods into at most K
     contiguous bands, one measure each, minimising the summed COV / best COV (exact dynamic
-    programming); band edges are midpoints between studied periods. See docs/reduce.md.
+    programming); band edges are midpoints between studied periods. Resampling the records
+    (--bootstrap) gives every COV a 90 % interval (BCa), each measure its chance of ranking
+    first, and the measures not distinguishable from the best ("tie: A, B"). See docs/reduce.md.
     """
     _exclusive(as_json=as_json, as_csv=as_csv)
     res = load_results(results)
-    red = reduce_results(res, speed_kmh=speed_kmh, max_bands=max_bands)
+    red = reduce_results(
+        res, speed_kmh=speed_kmh, max_bands=max_bands, n_bootstrap=n_bootstrap, seed=seed
+    )
     cov, rk, bands = red.cov, red.ranking, red.bands
     speeds, periods, measures = cov.speeds_kmh, cov.periods_s, cov.measures
     counts = cov.counts
+    boot = red.bootstrap
 
     if as_json:
+        extra: dict[str, Any] = {}
+        if boot is not None:
+            extra = {
+                "cov_ci90": {m: boot.cov_ci[:, :, i, :] for i, m in enumerate(measures)},
+                "p_best": {
+                    _key(v): {
+                        _key(t): {m: float(boot.p_best[j, k, i]) for i, m in enumerate(measures)}
+                        for k, t in enumerate(periods)
+                    }
+                    for j, v in enumerate(speeds)
+                },
+                "p_best_period": {
+                    _key(t): {m: float(boot.p_best_period[k, i]) for i, m in enumerate(measures)}
+                    for k, t in enumerate(periods)
+                },
+                "ties": {_key(t): boot.ties(k) for k, t in enumerate(periods)},
+                "ties_by_speed": {
+                    _key(v): {_key(t): boot.ties(k, j) for k, t in enumerate(periods)}
+                    for j, v in enumerate(speeds)
+                },
+                "bootstrap": {
+                    "n_resamples": boot.n_resamples,
+                    "seed": boot.seed,
+                    "confidence": boot.confidence,
+                    "method": boot.method,
+                    "tie_rule": (
+                        "tied with the best when its COV is at or below the best's in at least "
+                        f"{boot.tie_fraction:g} of the record resamples"
+                    ),
+                },
+            }
+        band_dicts = [_band_dict(b) for b in bands.bands]
+        if boot is not None:
+            for d, p in zip(band_dicts, boot.band_p_best, strict=True):
+                d["p_best"] = p
         print_json(
             {
                 "results": str(res.path),
@@ -222,7 +295,7 @@ def rank_command(
                 "per_period_best": {
                     _key(t): b for t, b in zip(periods, bands.per_period_best, strict=True)
                 },
-                "bands": [_band_dict(b) for b in bands.bands],
+                "bands": band_dicts,
                 "bands_cost": bands.total_cost,
                 "max_bands": max_bands,
                 "counts": {
@@ -232,6 +305,7 @@ def rank_command(
                     "n_unsafe_at_zero": counts.n_unsafe_at_zero,
                     "n_pending": counts.n_pending,
                 },
+                **extra,
             }
         )
         return
@@ -256,6 +330,18 @@ def rank_command(
                             int(counts.n_censored[j, k]),
                             int(counts.n_failed[j, k]),
                         ]
+                        + (
+                            [
+                                boot.cov_ci[j, k, i, 0],
+                                boot.cov_ci[j, k, i, 1],
+                                boot.p_best[j, k, i],
+                                bool(boot.tied[j, k, i]),
+                                boot.p_best_period[k, i],
+                                bool(boot.tied_period[k, i]),
+                            ]
+                            if boot is not None
+                            else []
+                        )
                     )
         print_csv(
             [
@@ -271,7 +357,19 @@ def rank_command(
                 "n_used",
                 "n_censored",
                 "n_failed",
-            ],
+            ]
+            + (
+                [
+                    "cov_ci90_lo",
+                    "cov_ci90_hi",
+                    "p_best_at_speed",
+                    "tied_at_speed",
+                    "p_best_at_period",
+                    "tied_at_period",
+                ]
+                if boot is not None
+                else []
+            ),
             rows,
         )
         return
@@ -283,6 +381,9 @@ def rank_command(
             cells: list[Any] = [m]
             for k in range(len(periods)):
                 text = format_value(cov.cov[j, k, i])
+                if boot is not None and math.isfinite(cov.cov[j, k, i]):
+                    lo, hi = boot.cov_ci[j, k, i]
+                    text += f" ({format_value(lo)}-{format_value(hi)})"
                 best = int(red.ranks[j, k].argmin()) == i and math.isfinite(cov.cov[j, k, i])
                 cells.append(f"[bold]{text}[/bold]" if best else text)
             rows.append(cells)
@@ -292,7 +393,12 @@ def rank_command(
             rows.append(["n failed"] + [int(n) for n in counts.n_failed[j]])
         if counts.n_unsafe_at_zero[j].any():
             rows.append(["n unsafe at 0"] + [int(n) for n in counts.n_unsafe_at_zero[j]])
-        print_table(header, rows, title=f"COV over records at {v:g} km/h (bold: smallest)")
+        ci_note = (
+            f", 90 % interval over {boot.n_resamples} record resamples in brackets"
+            if boot is not None
+            else ""
+        )
+        print_table(header, rows, title=f"COV over records at {v:g} km/h (bold: smallest{ci_note})")
 
     rows = []
     for pos in range(len(measures)):
@@ -300,16 +406,33 @@ def rank_command(
         for k in range(len(periods)):
             i = int(rk.order[k, pos])
             c = rk.mean_cov[k, i]
-            row.append(f"{measures[i]} {format_value(c)}" if math.isfinite(c) else measures[i])
+            cell = f"{measures[i]} {format_value(c)}" if math.isfinite(c) else measures[i]
+            if boot is not None and boot.p_best_period[k, i] >= 0.005:
+                cell += f" p={boot.p_best_period[k, i]:.2f}"
+            row.append(cell)
         rows.append(row)
     over = "all speeds" if len(speeds) > 1 else f"{speeds[0]:g} km/h"
     print_table(
         ["rank"] + [f"{t:g} s" for t in periods],
         rows,
-        title=f"Ranking per period by mean COV over {over} (measure, mean COV)",
+        title=f"Ranking per period by mean COV over {over} (measure, mean COV"
+        + (", p = chance of ranking first)" if boot is not None else ")"),
     )
+    if boot is not None:
+        verdicts = []
+        for k, t in enumerate(periods):
+            tie = boot.ties(k)
+            if not tie:
+                verdicts.append(f"{t:g} s -")
+            elif len(tie) == 1:
+                verdicts.append(
+                    f"{t:g} s best: {tie[0]} (p = {boot.p_best_period[k, measures.index(tie[0])]:.2f})"
+                )
+            else:
+                verdicts.append(f"{t:g} s tie: {', '.join(tie)}")
+        click.echo("Best per period over the record resamples: " + "; ".join(verdicts))
 
-    band_rows = []
+    band_rows: list[list[Any]] = []
     for b in bands.bands:
         with_data = [
             k
@@ -327,6 +450,7 @@ def rank_command(
                 ", ".join(f"{t:g}" for t in b.periods_s),
                 score,
             ]
+            + ([boot.band_p_best[len(band_rows)]] if boot is not None else [])
         )
     if not band_rows:
         click.echo(
@@ -335,7 +459,8 @@ def rank_command(
         )
         return
     print_table(
-        ["band", "measure", "studied periods (s)", "mean COV/best COV"],
+        ["band", "measure", "studied periods (s)", "mean COV/best COV"]
+        + (["p best over the band"] if boot is not None else []),
         band_rows,
         title=f"Recommended measures per period band (at most {max_bands})",
     )
@@ -581,6 +706,8 @@ def read_track_record(path_text: str, units: str | None) -> tuple[Any, float, st
     if units not in (None, "g"):
         raise InputError(f"{path}: AT2 files are in g; --units {units} applies to CSV records only")
     rec = read_at2(path)
+    if rec.npts < 2:
+        raise RecordError(f"{path}: line 4: NPTS = {rec.npts}; expected at least 2 samples")
     return rec.accel_g * G_MPS2, float(rec.meta.dt_s), f"{path} (AT2, g)", rec.meta.title or ""
 
 
@@ -766,6 +893,18 @@ def check_command(
     values = intensity_measures(accel, dt, period_s, options, velocity_mps=vel, displacement_m=disp)
     verdict = check_against_limit(values[name], lim.minimum)
     note = _interp_note(at, red.limits.periods_s)
+    import numpy as np
+
+    from railquake_cli.reduce.bootstrap import derailment_probability
+
+    pd = derailment_probability(
+        red.used_values,
+        int(np.flatnonzero(red.limits.speeds_kmh == lim.governing_speed_kmh)[0]),
+        (at.point.lower_index, at.point.upper_index),
+        at.point.weight,
+        red.limits.measure_index(name),
+        float(values[name]),
+    )
 
     if as_json:
         print_json(
@@ -775,6 +914,10 @@ def check_command(
                 "limit": verdict.limit,
                 "ratio": verdict.ratio,
                 "exceeded": verdict.exceeded,
+                "p_derailment": pd.p,
+                "p_derailment_ci90": list(pd.ci90),
+                "fragility_theta": pd.theta,
+                "fragility_beta": pd.beta,
                 "unit": at.unit,
                 "period_s": period_s,
                 "speed_kmh": speed_kmh,
@@ -807,6 +950,11 @@ def check_command(
                 ["value", f"{format_value(verdict.value)} {at.unit}"],
                 ["limit", f"{format_value(verdict.limit)} {at.unit}"],
                 ["ratio", f"{verdict.ratio:.4f}"],
+                [
+                    "P(derailment)",
+                    f"{pd.p:.3g} (90 %: {pd.ci90[0]:.3g}-{pd.ci90[1]:.3g}; lognormal over the "
+                    f"records, θ {format_value(pd.theta)}, β {pd.beta:.3g})",
+                ],
                 ["verdict", verdict_text],
             ],
             title=f"Check at T1 = {period_s:g} s, {speed_kmh:g} km/h",
@@ -849,6 +997,7 @@ def check_command(
     metavar="FILE.DT2",
     help="Also write the absolute displacement (PEER DT2, cm).",
 )
+@force_option
 @json_option
 def track_command(
     results: str,
@@ -858,6 +1007,7 @@ def track_command(
     output: str,
     velocity_out: str | None,
     displacement_out: str | None,
+    force: bool,
     as_json: bool,
 ) -> None:
     """Export one case's limit-state track-surface lateral motion as PEER AT2 (and VT2, DT2).
@@ -877,6 +1027,10 @@ def track_command(
     from railquake_cli.reduce import CASE_DONE
     from railquake_cli.study.results import STATE_NAMES
 
+    guard_outputs(
+        (("-o", output), ("--velocity", velocity_out), ("--displacement", displacement_out)),
+        force=force,
+    )
     res = load_results(results)
     i, j, k = res.case_index(record_id, speed_kmh, period_s)
     state = int(res.state[i, j, k])
@@ -1004,6 +1158,24 @@ def selection_chart_data(res: StudyResults) -> tuple[list[Any], str, Any]:
     return points, label, bins
 
 
+def _own_figures(folder: Path, names: list[str]) -> list[Path]:
+    """The figure files in ``folder`` an earlier `rq plot` wrote (matplotlib's signature in
+    their first or last bytes): replaced without --force; any other existing file is not."""
+    own = []
+    for name in names:
+        path = folder / name
+        try:
+            with open(path, "rb") as fh:
+                head = fh.read(8192)
+                fh.seek(max(path.stat().st_size - 8192, 0))
+                tail = fh.read(8192)
+        except OSError:
+            continue
+        if b"matplotlib" in (head + tail).lower():
+            own.append(path)
+    return own
+
+
 @click.command("plot", epilog=PLOT_EXAMPLE)
 @click.argument("results", metavar="RESULTS")
 @click.option(
@@ -1035,6 +1207,7 @@ def selection_chart_data(res: StudyResults) -> tuple[list[Any], str, Any]:
     help="Comma-separated file formats.",
 )
 @max_bands_option
+@force_option
 @json_option
 def plot_command(
     results: str,
@@ -1043,6 +1216,7 @@ def plot_command(
     fragility_period: float | None,
     formats: str,
     max_bands: int,
+    force: bool,
     as_json: bool,
 ) -> None:
     """Draw the study's figures: record selection, COV vs speed (Fig. 7), ranking heat map
@@ -1059,8 +1233,17 @@ def plot_command(
     bad = [f for f in fmts if f not in ("png", "pdf", "svg")]
     if bad or not fmts:
         raise InputError(f"--format {formats!r}: expected a comma-separated list of png, pdf, svg")
+    figure_dir = Path(out_dir)
+    if figure_dir.exists() and not figure_dir.is_dir():
+        raise InputError(f"--out {out_dir}: is a file, expected a folder for the figures")
+    own = _own_figures(figure_dir, [f"{n}.{f}" for n in plots.FIGURE_NAMES for f in fmts])
+    for name in plots.FIGURE_NAMES:
+        for fmt in fmts:
+            guard_output(
+                figure_dir / f"{name}.{fmt}", "--out", force=force, own=own, make_parent=True
+            )
     res = load_results(results)
-    red = reduce_results(res, max_bands=max_bands)
+    red = reduce_results(res, max_bands=max_bands, n_bootstrap=2000, seed=0)
     speeds, periods = red.cov.speeds_kmh, red.cov.periods_s
     jv = len(speeds) // 2
     kt = len(periods) // 2

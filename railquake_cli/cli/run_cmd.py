@@ -14,6 +14,7 @@ from typing import IO, Any
 import click
 
 from railquake_cli.cli.output import info, json_option, print_json, print_table
+from railquake_cli.errors import InputError
 from railquake_cli.study.progress import Progress, format_duration, parse_duration
 from railquake_cli.study.results import (
     CASE_CENSORED,
@@ -148,6 +149,9 @@ class _Reporter:
 # rq run
 
 
+# the most worker processes a run may ask for (execution.workers has the same bound)
+MAX_WORKERS = 4096
+
 _RUN_EPILOG = """\b
 Example:
   rq run configs/example.yaml -o out/example.h5 -j 2
@@ -233,6 +237,10 @@ def run_command(
         workers = available_cpus()
     if workers < 0:
         raise click.BadParameter("expected a number of workers >= 0", param_hint="-j")
+    if workers > MAX_WORKERS:
+        raise click.BadParameter(
+            f"{workers} workers: expected at most {MAX_WORKERS} (0 = every CPU)", param_hint="-j"
+        )
     max_time_s = None
     if max_time is not None:
         try:
@@ -249,8 +257,17 @@ def run_command(
         command_line=" ".join(shlex.quote(a) for a in ["rq", *sys.argv[1:]]),
     )
     out_path = Path(out) if out else default_output(study_file)
+    if out_path.is_symlink():  # lock and write the file itself, not a second name of it
+        out_path = out_path.resolve()
     mode = "quiet" if quiet else ("rich" if sys.stderr.isatty() else "plain")
-    log = open(log_file, "a", encoding="utf-8") if log_file else None  # noqa: SIM115
+    log = None
+    if log_file:
+        try:
+            log = open(log_file, "a", encoding="utf-8")  # noqa: SIM115
+        except OSError as exc:
+            raise InputError(
+                f"--log {log_file}: cannot open it for appending ({exc.strerror or exc})"
+            ) from None
     stop = {"flag": False}
 
     def on_term(signum: int, frame: Any) -> None:
@@ -326,6 +343,7 @@ def status_data(path: str | Path) -> dict[str, Any]:
         "periods_s": res.periods_s.tolist(),
         "config_sha256": res.config_sha256,
         "version": res.rq_version,
+        "realizations": 1,  # irregularity realizations per case (issue 9: K > 1 not built yet)
         "reader_version": __version__,
         "created_at": res.created_at,
         "sessions": len(res.sessions),

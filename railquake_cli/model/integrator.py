@@ -301,6 +301,7 @@ def run_kernel_numba(
     # criterion and iteration
     limits: NDArray[np.float64],
     min_dur_steps: int,
+    qp_avg_steps: int,
     stop_on_exceed: bool,
     tol: float,
     max_iter: int,
@@ -450,6 +451,12 @@ def run_kernel_numba(
     stats = np.zeros(12)
     stats[0] = -1e300
     exceed_run = 0
+    # moving average of Q/P per wheel over the last qp_avg_steps steps of the window (ring buffer)
+    n_avg = max(qp_avg_steps, 1)
+    qp_buf = np.zeros((2 * n_ws, n_avg))
+    qp_sum = np.zeros(2 * n_ws)
+    n_in_avg = 0
+    pos_avg = 0
     n_sample = 0
     s_lo_prev = -1
     s_hi_prev = -1
@@ -796,6 +803,8 @@ def run_kernel_numba(
         # ---- criterion and outputs, only in the earthquake window ---------------------------
         if s1 >= preroll_steps:
             exceed_now = False
+            if n_in_avg < n_avg:
+                n_in_avg += 1
             for g in range(n_ws):
                 if abs(Hw[g]) > stats[4]:
                     stats[4] = abs(Hw[g])
@@ -813,6 +822,10 @@ def run_kernel_numba(
                         qp = QP_LIFTED
                     else:
                         qp = 0.0
+                    if n_avg > 1:
+                        qp_sum[wi] += qp - qp_buf[wi, pos_avg]
+                        qp_buf[wi, pos_avg] = qp
+                        qp = qp_sum[wi] / n_in_avg
                     if qp > stats[0]:
                         stats[0] = qp
                         stats[1] = s1
@@ -822,6 +835,7 @@ def run_kernel_numba(
                         stats[3] = unl
                     if qp > qp_lim or unl > unl_lim:
                         exceed_now = True
+            pos_avg = (pos_avg + 1) % n_avg
             if exceed_now:
                 exceed_run += 1
             else:
@@ -855,7 +869,7 @@ def run_kernel_numpy(
     Mdiag, C, Khat_inv, ws_dofs, lat_mass, Fgrav, car_x0, ws_x, speed, U0, V0, body_y_dof, cp,
     n_spans, bgeo, omega, zeta, gamma, lat_phi, n_lat_modes, n_lat_local, vert_offset, n_vert,
     vert_scale, tors_offset, n_tors, tors_scale, obs, q_init, qd_init, irr, irr_x0, irr_dx,
-    limits, min_dur_steps, stop_on_exceed, tol, max_iter, div_lim,
+    limits, min_dur_steps, qp_avg_steps, stop_on_exceed, tol, max_iter, div_lim,
     track_offset, track_from, track_acc, track_vel, track_disp, track_w, state_end,
     n_hist, hist_on, hist_Q, hist_P, hist_dy, hist_body,
 ):  # fmt: skip
@@ -890,6 +904,11 @@ def run_kernel_numpy(
     stats = np.zeros(N_STATS)
     stats[S_MAX_QP] = -1e300
     exceed_run = 0
+    n_avg = max(int(qp_avg_steps), 1)
+    qp_buf = np.zeros((2 * n_ws, n_avg))
+    qp_sum = np.zeros(2 * n_ws)
+    n_in_avg = 0
+    pos_avg = 0
     n_sample = 0
     x_rel = (car_x0[:, None] + ws_x[None, :]).ravel()
     modes_v = np.arange(n_vert)
@@ -1039,6 +1058,12 @@ def run_kernel_numpy(
                     np.minimum(Qw / np.where(Pw > 0, Pw, 1.0), QP_LIFTED),
                     np.where(Qw > 0.0, QP_LIFTED, 0.0),
                 )
+            n_in_avg = min(n_in_avg + 1, n_avg)
+            if n_avg > 1:
+                qp_sum += qp - qp_buf[:, pos_avg]
+                qp_buf[:, pos_avg] = qp
+                qp = qp_sum / n_in_avg
+            pos_avg = (pos_avg + 1) % n_avg
             wi = int(np.argmax(qp))
             if qp[wi] > stats[S_MAX_QP]:
                 stats[S_MAX_QP] = qp[wi]

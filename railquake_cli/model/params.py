@@ -101,20 +101,45 @@ class TrainParams:
     Itz_kgm2: float = 2.60e3
     Iwx_kgm2: float = 970.0  # wheelset roll inertia (not in paper)
     Iwz_kgm2: float = 970.0  # wheelset yaw inertia (not in paper)
+    # Gravity on displaced bodies (DESIGN §2.1): the roll-plane geometric ("P-Δ") stiffness of
+    # the preloaded vertical suspension elements, added to K by the assembler (docs/model.md,
+    # "Gravity stiffness"). False reproduces the model without it exactly.
+    gravity_stiffness: bool = True
+    # Secondary lateral bump stops (DESIGN §2.1), one per bogie, between bogie and car body at
+    # the secondary-suspension plane: free play ±clearance, then a linear spring. None = no
+    # bump stop (the reference study has none; default). Not yet evaluated by the integrator:
+    # a non-null clearance is refused (docs/model-vehicle.md, "Secondary lateral bump stops").
+    lateral_bumpstop_clearance_m: float | None = None
+    lateral_bumpstop_stiffness_Npm: float = 1.0e6  # per bogie, beyond the clearance (see docs)
 
     def validate(self) -> None:
         if not isinstance(self.cars, int) or not 1 <= self.cars <= 16:
             raise ParameterError(f"train.cars = {self.cars!r}: must be an integer 1–16")
+        if not isinstance(self.gravity_stiffness, bool):
+            raise ParameterError(
+                f"train.gravity_stiffness = {self.gravity_stiffness!r}: must be true or false"
+            )
         positive = {
             f.name: getattr(self, f.name)
             for f in dataclasses.fields(self)
-            if f.name.endswith(("_m", "_kg", "_kgm2")) or f.name.startswith("k")
+            if (f.name.endswith(("_m", "_kg", "_kgm2")) or f.name.startswith("k"))
+            and not f.name.startswith("lateral_bumpstop")
         }
         _positive("train", **positive)
         damping = {
             f.name: getattr(self, f.name) for f in dataclasses.fields(self) if "Nspm" in f.name
         }
         _non_negative("train", **damping)
+        _positive("train", lateral_bumpstop_stiffness_Npm=self.lateral_bumpstop_stiffness_Npm)
+        gap = self.lateral_bumpstop_clearance_m
+        if gap is not None:
+            _positive("train", lateral_bumpstop_clearance_m=gap)
+            raise ParameterError(
+                f"train.lateral_bumpstop_clearance_m = {gap!r}: secondary lateral bump stops are "
+                "not yet evaluated by the integrator (a nonlinear spring the kernel does not "
+                "have); use null (no bump stop, the reference study's model). See "
+                "docs/model-vehicle.md, 'Secondary lateral bump stops'"
+            )
         if self.car_spacing_m < 2 * (self.d2_m + self.d1_m):
             raise ParameterError(
                 f"train.car_spacing_m = {self.car_spacing_m}: must be at least the car's axle span "
@@ -274,8 +299,44 @@ class CriterionParams:
     unloading_rate: float | None = None  # ΔP/P0 limit, e.g. 0.8; None disables
     wheelset_lateral_force_N: float | None = None  # H limit, e.g. 10 kN + P0_axle/3; None disables
     min_duration_s: float = 0.0  # exceedance must last at least this long
+    evaluation: str = "instantaneous"
+    """How Q/P is evaluated (docs/model.md, "How the criterion is evaluated"): ``instantaneous``
+    (every step's value, the reference study), ``min_duration`` (the exceedance must last the
+    evaluation window) or ``moving_average`` (each wheel's Q/P averaged over the window)."""
+    evaluation_window_s: float | None = None  # the window as a time [s] ...
+    evaluation_window_m: float | None = None  # ... or as a running distance [m] (time = L/V)
+
+    def evaluation_window_time_s(self, speed_mps: float) -> float | None:
+        """The evaluation window in seconds at this train speed (None: instantaneous)."""
+        if self.evaluation == "instantaneous":
+            return None
+        if self.evaluation_window_s is not None:
+            return float(self.evaluation_window_s)
+        if self.evaluation_window_m is not None:
+            return float(self.evaluation_window_m) / float(speed_mps)
+        return None
 
     def validate(self) -> None:
+        if self.evaluation not in ("instantaneous", "min_duration", "moving_average"):
+            raise ParameterError(
+                f"criterion.evaluation = {self.evaluation!r}: expected instantaneous, "
+                "min_duration or moving_average"
+            )
+        given = [v for v in (self.evaluation_window_s, self.evaluation_window_m) if v is not None]
+        if self.evaluation != "instantaneous" and len(given) != 1:
+            raise ParameterError(
+                f"criterion.evaluation = {self.evaluation}: give exactly one of "
+                "evaluation_window_s [s] or evaluation_window_m [m]"
+            )
+        if self.evaluation == "instantaneous" and given:
+            raise ParameterError(
+                "criterion.evaluation_window_s / _m: only with evaluation min_duration or "
+                "moving_average"
+            )
+        for name in ("evaluation_window_s", "evaluation_window_m"):
+            value = getattr(self, name)
+            if value is not None:
+                _positive("criterion", **{name: value})
         enabled = [
             v
             for v in (

@@ -328,6 +328,14 @@ class PreparedCase:
             ]
         )
         self._min_dur_steps = max(1, int(math.ceil(cr.min_duration_s / self.dt_s - 1e-9)))
+        self._qp_avg_steps = 1
+        eval_s = cr.evaluation_window_time_s(self.speed_mps)
+        if cr.evaluation == "min_duration" and eval_s is not None:
+            self._min_dur_steps = max(
+                self._min_dur_steps, int(math.ceil(eval_s / self.dt_s - 1e-9))
+            )
+        elif cr.evaluation == "moving_average" and eval_s is not None:
+            self._qp_avg_steps = max(1, int(round(eval_s / self.dt_s)))
 
     def ground_accel_mps2(self, pga_g: float) -> NDArray[np.float64]:
         """The ground acceleration at every integration step of the coupled run for this PGA
@@ -466,7 +474,8 @@ class PreparedCase:
             b.n_lat_modes, b.n_lat_local, b.vert_offset, b.n_vert, b.vert_scale, b.tors_offset,
             b.n_tors, b.tors_scale, self._obs, np.ascontiguousarray(hand[0]),
             np.ascontiguousarray(hand[1]), self._irr, self._irr_x0, self._irr_dx,
-            self._limits, self._min_dur_steps, bool(stop_on_exceed), sol.tolerance_N,
+            self._limits, self._min_dur_steps, self._qp_avg_steps, bool(stop_on_exceed),
+            sol.tolerance_N,
             sol.max_iterations, sol.divergence_m,
             self._n_c - self._n_lo, track_from, sums[0], sums[1], sums[2], sums[3], state_end,
             ns, bool(histories), hq, hp, hdy, hbody,

@@ -22,10 +22,15 @@ One car has 31 DOF, ordered::
 
 Static equilibrium on a rigid smooth track (:func:`static_equilibrium`) adds the Hertz wheel
 loads of DESIGN.md §2.2 and solves the nonlinear static equations by Newton's method.
+
+Gravity on displaced bodies (:func:`gravity_stiffness`, on by default: ``train.gravity_stiffness``)
+adds the roll-plane geometric stiffness of the vertical elements' static preloads to K; the
+derivation is in docs/model.md, "Gravity stiffness".
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -233,6 +238,71 @@ def assemble(
     return asm
 
 
+def static_preloads(asm: Assembly, fixed_bodies: Sequence[str]) -> NDArray[np.float64]:
+    """Static force ``T0_e = k_e·δ0_e`` of every element under gravity, with ``fixed_bodies``
+    (e.g. the wheelsets standing on rigid rails) held [N]; sign as the elongation δ = g·q.
+
+    A common settlement of the fixed bodies is a rigid translation of everything above them, so
+    the preloads do not depend on it (or on the wheels' Hertz compression)."""
+    n = len(asm.dof_names)
+    fixed = np.zeros(n, dtype=bool)
+    for name in fixed_bodies:
+        i0 = asm.first_dof[name]
+        fixed[i0 : i0 + len(asm.body(name).dofs)] = True
+    free = ~fixed
+    q = np.zeros(n)
+    q[free] = np.linalg.solve(asm.K[np.ix_(free, free)], asm.gravity_N[free])
+    return np.array([e.stiffness_Npm * float(asm.element_vector(e) @ q) for e in asm.elements])
+
+
+def gravity_stiffness(
+    asm: Assembly, preloads_N: Sequence[float] | NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Roll-plane geometric stiffness of the vertical elements' static preloads (docs/model.md).
+
+    A vertical (``z``) element carrying the static force ``T0`` (sign of δ = g·q) between point
+    ``p_A`` of body A and ``p_B`` of body B has, to second order in the roll angles φ,
+
+        δ₂ = −½·pz_B·φ_B² + ½·pz_A·φ_A² − φ_S·Δy,    Δy = e_y·(u_B(p_B) − u_A(p_A)) = g_y·q,
+
+    where S is the *supporting* body of the element (the one of A, B with the lower centre of
+    gravity; the ground, φ = 0, if one end is the ground): the element's axis stays normal to its
+    seat on S, and its load passes through the other body's (displaced) attachment point. The
+    first two terms lift or lower the attachment points of a rolled body (a body rolled on
+    supports below its centre of gravity loses restoring moment, −W·h); the last one is the
+    couple T0·Δy of a load that has moved sideways with the supported body (the "P-Δ" of the
+    suspension's lateral deflection). Its Hessian, times T0, summed over the elements, is the
+    returned symmetric matrix K_g; it couples the φ DOFs with y, φ and (through the yaw part of
+    Δy) ψ. The second-order terms of pitch (the analogous θ-terms, −W·h ≈ 0.3 % of the car
+    body's pitch stiffness) and of yaw are left out.
+    """
+    n = len(asm.dof_names)
+    Kg = np.zeros((n, n))
+    for e, T0 in zip(asm.elements, preloads_N, strict=True):
+        if e.direction != "z" or T0 == 0.0:
+            continue
+        H = np.zeros((n, n))
+        heights = []
+        for sign, name, point in ((1.0, e.body_b, e.point_b), (-1.0, e.body_a, e.point_a)):
+            if name is None:
+                heights.append(-np.inf)
+                continue
+            b = asm.body(name)
+            heights.append(b.height_m)
+            if "phi" in b.dofs:
+                i = asm.dof(name, "phi")
+                H[i, i] += -sign * float(point[2])
+        # supporting body: the lower one (ground = lowest)
+        support = e.body_b if heights[0] < heights[1] else e.body_a
+        if support is not None and "phi" in asm.body(support).dofs:
+            f = np.zeros(n)
+            f[asm.dof(support, "phi")] = 1.0
+            g_y = asm.element_vector(dataclasses.replace(e, direction="y"))
+            H -= np.outer(f, g_y) + np.outer(g_y, f)
+        Kg += T0 * H
+    return Kg
+
+
 # --------------------------------------------------------------------------------------------
 # The CRH2 car
 # --------------------------------------------------------------------------------------------
@@ -261,6 +331,9 @@ class CarModel:
         CG heights above the rail top [m]: r0 + h3 + h2 + h1, r0 + h3, r0.
     assembly : Assembly
         Bodies, elements and the assembler's bookkeeping (``assembly.dof(body, dof)``).
+    K_gravity : (31, 31) float64
+        The gravity (geometric) stiffness :func:`gravity_stiffness` included in ``K`` (zeros when
+        ``train.gravity_stiffness`` is false); ``K − K_gravity`` is the suspension's stiffness.
     """
 
     M: NDArray[np.float64]
@@ -275,6 +348,7 @@ class CarModel:
     bogie_height_m: float
     wheelset_height_m: float
     assembly: Assembly = field(repr=False)
+    K_gravity: NDArray[np.float64] | None = field(default=None, repr=False)
 
     @property
     def n_dof(self) -> int:
@@ -388,16 +462,21 @@ def _wheelset_x(t: TrainParams) -> NDArray[np.float64]:
 
 
 def build_car(train: TrainParams) -> CarModel:
-    """Assemble one CRH2 car (31 DOF) from the element geometry of :func:`car_elements`."""
+    """Assemble one CRH2 car (31 DOF) from the element geometry of :func:`car_elements`; with
+    ``train.gravity_stiffness`` its K includes :func:`gravity_stiffness` of the static preloads
+    (wheelsets on rigid rails)."""
     train.validate()
     asm = assemble(car_bodies(train), car_elements(train))
     if asm.M.shape != (N_CAR_DOF, N_CAR_DOF):  # pragma: no cover - guards the layout
         raise RuntimeError(f"car has {asm.M.shape[0]} DOF, expected {N_CAR_DOF}")
     ws = np.array([[asm.dof(f"ws{w}", d) for d in WHEELSET_DOFS] for w in range(4)], dtype=np.int64)
+    Kg = np.zeros_like(asm.K)
+    if train.gravity_stiffness:
+        Kg = gravity_stiffness(asm, static_preloads(asm, [f"ws{w}" for w in range(4)]))
     return CarModel(
         M=asm.M,
         C=asm.C,
-        K=asm.K,
+        K=asm.K + Kg,
         dof_names=asm.dof_names,
         wheelset_dofs=ws,
         wheelset_x_m=_wheelset_x(train),
@@ -407,6 +486,7 @@ def build_car(train: TrainParams) -> CarModel:
         bogie_height_m=asm.body("bogie0").height_m,
         wheelset_height_m=asm.body("ws0").height_m,
         assembly=asm,
+        K_gravity=Kg,
     )
 
 

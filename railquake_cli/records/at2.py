@@ -46,6 +46,12 @@ from railquake_cli.errors import RecordError
 from railquake_cli.records.types import Record, RecordMeta
 
 HEADER_LINES = 4
+DT_BOUNDS_S = (1e-4, 1.0)
+"""Time steps a ground-motion record may have [s] (docs/records.md)."""
+MAX_NPTS = 10_000_000
+"""Most samples a record may have."""
+MAX_ABS_VALUE = {"acceleration": 100.0, "velocity": 1e5, "displacement": 1e6}
+"""Largest magnitude of a sample (g, cm/s, cm): anything beyond is not a ground motion."""
 """Number of header lines before the first sample."""
 
 VALUES_PER_LINE = 5
@@ -156,15 +162,42 @@ def _read_text(path: Path, ext: str = ".AT2") -> str:
         raise RecordError(f"{path}: no such file (expected a PEER {ext} file)") from None
     except OSError as exc:
         raise RecordError(f"{path}: cannot be read ({exc.strerror or exc})") from None
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError:
-        return data.decode("latin-1")
+    return _decode(data, path)
+
+
+def _decode(data: bytes, path: Path) -> str:
+    """UTF-8 (with or without BOM), UTF-16 (with a BOM, or recognised by its zero bytes), else
+    Latin-1; a file of zero bytes that is none of these is refused with what to do."""
+    if data.startswith((b"\xff\xfe", b"\xfe\xff")):
+        encodings: tuple[str, ...] = ("utf-16",)
+    elif data[:400].count(0) * 4 >= len(data[:400]) > 0:  # every other byte zero: UTF-16
+        head = data[:400]
+        even, odd = head[0::2].count(0), head[1::2].count(0)
+        encodings = ("utf-16-le",) if odd > even else ("utf-16-be",)
+    else:
+        encodings = ("utf-8-sig",)
+    for encoding in encodings:
+        try:
+            text = data.decode(encoding)
+        except UnicodeDecodeError:
+            continue
+        if encoding == "utf-8-sig" or "\x00" not in text:
+            return text
+    if encodings != ("utf-8-sig",):
+        raise RecordError(
+            f"{path}: UTF-16 text that does not decode (or binary data); save it as "
+            "ASCII/UTF-8 text"
+        )
+    return data.decode("latin-1")
+
+
+_LINE_END_RE = re.compile(r"\r*\n|\r")
 
 
 def _split_lines(text: str) -> list[str]:
-    # Only CR, LF and CRLF end lines (str.splitlines would also split on \f, \x1c, \u2028 ...).
-    return text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
+    # Only CR, LF, CRLF and CR CR LF (some PEER downloads) end lines (str.splitlines would also
+    # split on \f, \x1c, \u2028 ...).
+    return _LINE_END_RE.split(text)
 
 
 def _shorten(text: str, n: int = 40) -> str:
@@ -332,6 +365,40 @@ def _parse_body(
     return values
 
 
+def _check_ground_motion(
+    header: At2Header, values: NDArray[np.float64] | None, lines: list[str], where: str, kind: str
+) -> None:
+    """Refuse what a file may hold but no ground motion is (docs/records.md, Bounds): a time
+    step outside DT_BOUNDS_S, more than MAX_NPTS samples, a sample beyond MAX_ABS_VALUE. The
+    files rq reads are checked; :func:`parse_at2` itself reads any finite values exactly."""
+    if not DT_BOUNDS_S[0] <= header.dt_s <= DT_BOUNDS_S[1]:
+        raise RecordError(
+            f"{where}: line 4: DT = {header.dt_s:g} s, outside {DT_BOUNDS_S[0]:g} to "
+            f"{DT_BOUNDS_S[1]:g} s; expected the time step of a ground-motion record"
+        )
+    if header.npts > MAX_NPTS:
+        raise RecordError(
+            f"{where}: line 4: NPTS = {header.npts}, expected at most {MAX_NPTS} samples"
+        )
+    if values is None:
+        return
+    spec = _KIND_SPECS[kind]
+    limit = MAX_ABS_VALUE[kind]
+    big = np.flatnonzero(np.abs(values) > limit)
+    if big.size:
+        k = int(big[0])
+        seen, lineno = 0, HEADER_LINES
+        for line in lines[HEADER_LINES:]:
+            lineno += 1
+            seen += len(line.split())
+            if seen > k:
+                break
+        raise RecordError(
+            f"{where}: line {lineno}: value {values[k]:g} is beyond ±{limit:g} {spec.unit_text}; "
+            f"expected {spec.plural} of a ground motion in {spec.unit_text}"
+        )
+
+
 def parse_at2(text: str, where: str = "<string>") -> tuple[At2Header, NDArray[np.float64]]:
     """Parse the text of an AT2 file.
 
@@ -390,10 +457,14 @@ def read_at2_header(path: str | os.PathLike[str], source: str | None = None) -> 
     """
     p = Path(path)
     lines = _split_lines(_read_text(p))
-    return _meta_from_header(p, _parse_header(lines, str(p)), source)
+    header = _parse_header(lines, str(p))
+    _check_ground_motion(header, None, lines, str(p), "acceleration")
+    return _meta_from_header(p, header, source)
 
 
-def read_at2(path: str | os.PathLike[str], source: str | None = None) -> Record:
+def read_at2(
+    path: str | os.PathLike[str], source: str | None = None, *, check_bounds: bool = True
+) -> Record:
     """Read a PEER ``.AT2`` file (any of the three header variants), validating it fully.
 
     Parameters
@@ -414,15 +485,21 @@ def read_at2(path: str | os.PathLike[str], source: str | None = None) -> Record:
     RecordError
         Missing or unreadable file, a directory, missing header, NPTS < 1, DT ≤ 0, a value that
         is not a finite number, or a count that differs from NPTS; the message names the file
-        and the line.
+        and the line. With ``check_bounds`` (the default) also a DT, NPTS or sample no ground
+        motion has (DT_BOUNDS_S, MAX_NPTS, MAX_ABS_VALUE; docs/records.md); without, any
+        finite values are read exactly.
     """
     p = Path(path)
-    header, values = parse_at2(_read_text(p), str(p))
+    lines = _split_lines(_read_text(p))
+    header = _parse_header(lines, str(p))
+    values = _parse_body(lines, header.npts, str(p))
+    if check_bounds:
+        _check_ground_motion(header, values, lines, str(p), "acceleration")
     return Record(_meta_from_header(p, header, source), values)
 
 
 def read_peer_series(
-    path: str | os.PathLike[str], kind: SeriesKind
+    path: str | os.PathLike[str], kind: SeriesKind, *, check_bounds: bool = True
 ) -> tuple[NDArray[np.float64], float, str]:
     """Read a PEER time-series file of the given kind (``.AT2``, ``.VT2`` or ``.DT2``).
 
@@ -459,7 +536,11 @@ def read_peer_series(
     """
     p = Path(path)
     spec = _kind_spec(kind, str(p))
-    header, values = _parse_series(_read_text(p, spec.ext), str(p), kind)
+    lines = _split_lines(_read_text(p, spec.ext))
+    header = _parse_header(lines, str(p), kind)
+    values = _parse_body(lines, header.npts, str(p), kind)
+    if check_bounds:
+        _check_ground_motion(header, values, lines, str(p), kind)
     return values, header.dt_s, header.title
 
 

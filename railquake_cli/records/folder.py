@@ -83,6 +83,7 @@ class PeerFolderSource:
         self.location = location
         self.include_vertical = include_vertical
         self.skipped_vertical: builtins.list[str] = []
+        self.skipped_bad: builtins.list[str] = []
         self.spec = spec if spec is not None else f"{PEER_PREFIX}:{location}"
         if is_glob(location):
             self.folder = _glob_base(location)
@@ -165,17 +166,22 @@ class PeerFolderSource:
             return True
         return bool(_VERTICAL_STEM_RE.search(meta.id))
 
-    def list(self) -> builtins.list[RecordMeta]:
+    def list(self, skip_bad: bool = False) -> builtins.list[RecordMeta]:
         """Metadata of every (horizontal) record; headers only, :meth:`load` checks the samples.
 
         Vertical components are left out unless ``include_vertical``; their IDs are in
-        :attr:`skipped_vertical`.
+        :attr:`skipped_vertical`. A file whose header cannot be read raises RecordError, or
+        with ``skip_bad`` is left out and its message kept in :attr:`skipped_bad`.
         """
         if self._metas is None:
-            metas = [
-                self._join(read_at2_header(path, source=self.spec))
-                for path in self.files().values()
-            ]
+            metas = []
+            for path in self.files().values():
+                try:
+                    metas.append(self._join(read_at2_header(path, source=self.spec)))
+                except RecordError as exc:
+                    if not skip_bad:
+                        raise
+                    self.skipped_bad.append(str(exc))
             if self.include_vertical:
                 self._metas = metas
             else:

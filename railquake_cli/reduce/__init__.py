@@ -4,6 +4,7 @@ Pure functions over arrays (the CLI reads the results file and passes arrays in)
 
 * :mod:`.cov` COV over records per (speed, period, measure), with case counts;
 * :mod:`.ranking` ranking per (speed, period) and per period (mean COV over speeds);
+* :mod:`.bootstrap` bootstrap intervals of the COVs, chances of ranking first, ties;
 * :mod:`.bands` the optimal contiguous period bands (exact dynamic programming);
 * :mod:`.limits` limit tables (minimum, percentiles, fragility), interpolation, checks;
 * :mod:`.fragility` lognormal fragility fits;
@@ -13,6 +14,7 @@ Definitions: docs/reduce.md.
 """
 
 from railquake_cli.reduce.bands import Band, BandResult, band_for_period, optimal_bands
+from railquake_cli.reduce.bootstrap import CovBootstrap, bootstrap_cov
 from railquake_cli.reduce.cov import (
     CASE_CENSORED,
     CASE_DONE,
@@ -48,6 +50,7 @@ __all__ = [
     "BandResult",
     "CaseCounts",
     "CheckVerdict",
+    "CovBootstrap",
     "CovTable",
     "LimitTable",
     "LimitsAtPeriod",
@@ -56,6 +59,7 @@ __all__ = [
     "SpeedLimit",
     "StudyReduction",
     "band_for_period",
+    "bootstrap_cov",
     "check_against_limit",
     "cov_table",
     "fit_lognormal",

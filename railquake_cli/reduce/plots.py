@@ -133,6 +133,17 @@ def cov_figure(red: StudyReduction) -> Any:
                 zorder=3 if emphasis else 2,
                 **_style(i),
             )
+            if emphasis and red.bootstrap is not None:
+                ci = red.bootstrap.cov_ci[:, k, i, :]
+                ax.fill_between(
+                    cov.speeds_kmh,
+                    ci[:, 0],
+                    ci[:, 1],
+                    color=_style(i)["color"],
+                    alpha=0.18,
+                    linewidth=0,
+                    zorder=1,
+                )
         ax.set_title(f"T$_1$ = {cov.periods_s[k]:g} s", fontsize=10)
         ax.grid(True, alpha=0.3)
         if k % ncols == 0:
@@ -149,7 +160,11 @@ def cov_figure(red: StudyReduction) -> Any:
         fontsize=8,
         title="measure",
     )
-    fig.suptitle("COV of the limit-state measures over records (thick: recommended band measures)")
+    shade = "; shaded: their 90 % bootstrap intervals" if red.bootstrap is not None else ""
+    fig.suptitle(
+        f"COV of the limit-state measures over records\n(thick: recommended band measures{shade})",
+        fontsize=10,
+    )
     return fig
 
 
@@ -168,11 +183,20 @@ def ranking_figure(red: StudyReduction) -> Any:
     fig = _figure(1.0 + 0.62 * len(periods) + 1.6, 0.8 + 0.36 * len(measures))
     ax = fig.add_subplot()
     im = ax.imshow(pos, cmap="RdYlGn_r", vmin=1, vmax=len(measures), aspect="auto")
+    boot = red.bootstrap
     for i in range(len(measures)):
         for k in range(len(periods)):
             if np.isfinite(pos[i, k]):
+                tied = boot is not None and bool(boot.tied_period[k, i])
                 ax.text(
-                    k, i, f"{int(pos[i, k])}", ha="center", va="center", fontsize=7, color="black"
+                    k,
+                    i,
+                    f"{int(pos[i, k])}{'=' if tied else ''}",
+                    ha="center",
+                    va="center",
+                    fontsize=7,
+                    color="black",
+                    fontweight="bold" if tied else "normal",
                 )
     for band in red.bands.bands:
         i = measures.index(band.measure)
@@ -190,7 +214,10 @@ def ranking_figure(red: StudyReduction) -> Any:
     ax.set_yticks(range(len(measures)), list(measures))
     ax.set_xlabel("Bridge period T$_1$ [s]")
     ax.set_ylabel("Measure")
-    ax.set_title("Rank by mean COV over speeds (1 = best; boxes: recommended bands)", fontsize=10)
+    tie_note = "\n'=': not distinguishable from the best (record resampling)" if boot else ""
+    ax.set_title(
+        f"Rank by mean COV over speeds (1 = best)\nboxes: recommended bands{tie_note}", fontsize=9
+    )
     fig.colorbar(im, ax=ax, label="rank [-]", shrink=0.8)
     return fig
 

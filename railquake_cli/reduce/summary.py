@@ -14,6 +14,7 @@ from numpy.typing import NDArray
 
 from railquake_cli.errors import InputError
 from railquake_cli.reduce.bands import DEFAULT_MAX_BANDS, BandResult, optimal_bands
+from railquake_cli.reduce.bootstrap import CovBootstrap, bootstrap_cov
 from railquake_cli.reduce.cov import CovTable, cov_table, used_values
 from railquake_cli.reduce.limits import LimitTable, limit_table, locate_speed
 from railquake_cli.reduce.ranking import PeriodRanking, rank_periods, speed_period_ranks
@@ -31,6 +32,8 @@ class StudyReduction:
     limits: LimitTable
     used_values: NDArray[np.float64]
     """The limit-state values that took part, (n_rec, n_v, n_T, n_meas); NaN for the others."""
+    bootstrap: CovBootstrap | None = None
+    """Intervals, chances of ranking first and ties (None when not asked for)."""
 
 
 def reduce_study(
@@ -42,6 +45,8 @@ def reduce_study(
     units: Mapping[str, str] | None = None,
     max_bands: int = DEFAULT_MAX_BANDS,
     speed_kmh: float | None = None,
+    n_bootstrap: int = 0,
+    seed: int = 0,
 ) -> StudyReduction:
     """COV, rankings, bands and limit table of a study.
 
@@ -56,6 +61,8 @@ def reduce_study(
     speed_kmh
         Reduce over this studied speed only (rankings and bands then use that speed alone);
         default all speeds.
+    n_bootstrap, seed
+        Record resamples for the intervals, chances and ties (:mod:`.bootstrap`); 0: none.
     """
     speeds = np.asarray(speeds_kmh, dtype=np.float64)
     values = np.asarray(values, dtype=np.float64)
@@ -75,11 +82,22 @@ def reduce_study(
     ranking = rank_periods(table)
     bands = optimal_bands(ranking.mean_cov, table.periods_s, table.measures, max_bands=max_bands)
     limits = limit_table(values, state, speeds, periods_s, measures, units)
+    used = used_values(values, state)
+    boot = None
+    if n_bootstrap > 0:
+        boot = bootstrap_cov(
+            used,
+            table.measures,
+            n_resamples=n_bootstrap,
+            seed=seed,
+            bands=[(list(range(b.first_index, b.last_index + 1)), b.measure) for b in bands.bands],
+        )
     return StudyReduction(
         cov=table,
         ranks=speed_period_ranks(table),
         ranking=ranking,
         bands=bands,
         limits=limits,
-        used_values=used_values(values, state),
+        used_values=used,
+        bootstrap=boot,
     )

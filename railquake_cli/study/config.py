@@ -75,8 +75,79 @@ _Loader.add_implicit_resolver(
 Path_ = tuple[str | int, ...]
 
 
-def _line_map(node: yaml.Node, path: Path_, lines: dict[Path_, int], where: str) -> None:
+# Bounds of hostile input (docs/config.md, "Bounds"): a YAML document expands (aliases followed)
+# to at most this many values, a grid axis has at most MAX_AXIS_VALUES values, and a study has at
+# most execution.max_cases cases (default DEFAULT_MAX_CASES).
+MAX_YAML_VALUES = 200_000
+MAX_YAML_DEPTH = 200
+MAX_AXIS_VALUES = 10_000
+DEFAULT_MAX_CASES = 100_000
+# values a user could mean (docs/config.md): train speeds [km/h] and bridge periods T1 [s]
+SPEED_BOUNDS_KMH = (10.0, 600.0)
+PERIOD_BOUNDS_S = (0.05, 10.0)
+
+
+def _check_expansion(root: yaml.Node, where: str) -> None:
+    """ConfigError naming the line of a recursive alias, of a document nested too deeply, or of
+    one whose aliases expand it past MAX_YAML_VALUES (a "billion laughs" bomb); linear in the
+    number of distinct nodes (each node's expanded size is computed once)."""
+    size: dict[int, int] = {}
+    on_path: set[int] = set()
+    stack: list[tuple[yaml.Node, int]] = [(root, 0)]
+    while stack:
+        node, depth = stack.pop()
+        key = id(node)
+        children: list[yaml.Node] = []
+        if isinstance(node, yaml.MappingNode):
+            for k, v in node.value:
+                children += [k, v]
+        elif isinstance(node, yaml.SequenceNode):
+            children = list(node.value)
+        if key in size:
+            continue
+        if key in on_path:  # all children done: its size
+            on_path.discard(key)
+            total = 1 + sum(size[id(c)] for c in children)
+            size[key] = total
+            if total > MAX_YAML_VALUES:
+                raise ConfigError(
+                    f"{where}:{node.start_mark.line + 1}: (top level): YAML aliases expand this "
+                    f"to more than {MAX_YAML_VALUES} values; expected a study file without "
+                    "alias bombs"
+                )
+            continue
+        if depth > MAX_YAML_DEPTH:
+            raise ConfigError(
+                f"{where}:{node.start_mark.line + 1}: (top level): nested more than "
+                f"{MAX_YAML_DEPTH} levels deep; expected a study file"
+            )
+        on_path.add(key)
+        stack.append((node, depth))
+        for child in children:
+            if id(child) in on_path:
+                raise ConfigError(
+                    f"{where}:{child.start_mark.line + 1}: (top level): recursive YAML alias "
+                    "(an anchor used inside itself); expected values that do not contain "
+                    "themselves"
+                )
+            if id(child) not in size:
+                stack.append((child, depth + 1))
+
+
+def _line_map(
+    node: yaml.Node,
+    path: Path_,
+    lines: dict[Path_, int],
+    where: str,
+    seen_nodes: set[int] | None = None,
+) -> None:
     lines.setdefault(path, node.start_mark.line + 1)
+    # an aliased node is mapped once, at its anchor (its other paths get their parent's line):
+    # walking every alias path would be exponential in an alias bomb
+    seen_nodes = set() if seen_nodes is None else seen_nodes
+    if id(node) in seen_nodes:
+        return
+    seen_nodes.add(id(node))
     if isinstance(node, yaml.MappingNode):
         seen: set[str] = set()
         for key_node, value_node in node.value:
@@ -88,11 +159,11 @@ def _line_map(node: yaml.Node, path: Path_, lines: dict[Path_, int], where: str)
                 )
             seen.add(key)
             lines[path + (key,)] = key_node.start_mark.line + 1
-            _line_map(value_node, path + (key,), lines, where)
+            _line_map(value_node, path + (key,), lines, where, seen_nodes)
     elif isinstance(node, yaml.SequenceNode):
         for index, item in enumerate(node.value):
             lines[path + (index,)] = item.start_mark.line + 1
-            _line_map(item, path + (index,), lines, where)
+            _line_map(item, path + (index,), lines, where, seen_nodes)
 
 
 def _dotted(path: Sequence[str | int]) -> str:
@@ -129,6 +200,21 @@ class _Source:
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
+    @field_validator("*", mode="before")
+    @classmethod
+    def _booleans_are_not_numbers(cls, value: Any, info: Any) -> Any:
+        """``true``/``false`` where a number is expected is refused (pydantic would read it
+        as 1/0): ``speeds_kmh: [true]`` is a mistake, not 1 km/h."""
+        field_ = cls.model_fields.get(info.field_name) if info.field_name else None
+        kind = str(field_.annotation) if field_ is not None else ""
+        if "bool" in kind or not ("float" in kind or "int" in kind) or "dict" in kind:
+            return value
+        if isinstance(value, bool) or (
+            isinstance(value, list) and any(isinstance(v, bool) for v in value)
+        ):
+            raise ValueError("true/false where a number is expected; expected a number")
+        return value
+
 
 class RecordsEntry(_Strict):
     """One ``records:`` entry: a source and which of its records (all by default)."""
@@ -156,7 +242,16 @@ class GridRange(_Strict):
     step: float = Field(gt=0)
 
     def values(self) -> list[float]:
+        if not all(math.isfinite(v) for v in (self.from_, self.to, self.step)):
+            raise ValueError(
+                f"from {self.from_}, to {self.to}, step {self.step}: every one must be finite"
+            )
         n = (self.to - self.from_) / self.step
+        if n + 1 > MAX_AXIS_VALUES:
+            raise ValueError(
+                f"from {self.from_} to {self.to} in steps of {self.step} is {math.floor(n) + 1} "
+                f"values, more than {MAX_AXIS_VALUES}"
+            )
         if n < 0 or abs(n - round(n)) > 1e-6:
             raise ValueError(
                 f"from {self.from_} to {self.to} is not a whole number of steps {self.step}"
@@ -174,6 +269,13 @@ class SearchConfig(_Strict):
     extend_factor: float = Field(default=2.0, gt=1, le=10)
     max_extensions: int = Field(default=2, ge=1, le=10)
     check_zero: bool = True
+    relative_tolerance: float | None = Field(default=None, gt=0, lt=1)
+
+    @model_validator(mode="after")
+    def _relative_with_bisection(self) -> SearchConfig:
+        if self.relative_tolerance is not None and self.method != "bisection":
+            raise ValueError("relative_tolerance applies to method: bisection only")
+        return self
 
 
 class WindowConfig(_Strict):
@@ -225,6 +327,7 @@ class ExecutionConfig(_Strict):
     scheduler: str | None = None
     progress_every_cases: int = Field(default=10, ge=1)
     progress_every_s: float = Field(default=60.0, gt=0)
+    max_cases: int = Field(default=DEFAULT_MAX_CASES, ge=1)
 
 
 class StudyConfig(_Strict):
@@ -328,6 +431,15 @@ def load_study(path: str | Path, resolve_records: bool = True) -> Study:
     return parse_study(text, str(p), base_dir=p.parent, resolve_records=resolve_records)
 
 
+def _yaml_error(exc: yaml.YAMLError, file: str) -> ConfigError:
+    mark = getattr(exc, "problem_mark", None)
+    line = mark.line + 1 if mark is not None else 1
+    problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+    if isinstance(exc, yaml.constructor.ConstructorError) and "tag" in str(problem):
+        problem = f"{problem}; only plain YAML values are read (no !!python or other tags)"
+    return ConfigError(f"{file}:{line}: (top level): not valid YAML ({problem})")
+
+
 def parse_study(
     text: str,
     file: str = "<study>",
@@ -338,16 +450,21 @@ def parse_study(
     try:
         node = yaml.compose(text, Loader=_Loader)
     except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        line = mark.line + 1 if mark is not None else 1
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise ConfigError(f"{file}:{line}: (top level): not valid YAML ({problem})") from None
+        raise _yaml_error(exc, file) from None
+    except RecursionError:
+        raise ConfigError(
+            f"{file}:1: (top level): nested too deeply to read; expected a study file"
+        ) from None
     if node is None:
         raise ConfigError(f"{file}:1: (top level): the file is empty; expected a study mapping")
+    _check_expansion(node, file)
     lines: dict[Path_, int] = {}
     _line_map(node, (), lines, file)
     src = _Source(file, lines)
-    data = yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
+    try:
+        data = yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.YAMLError as exc:  # e.g. a !!python/object tag: refused, nothing is run
+        raise _yaml_error(exc, file) from None
     if not isinstance(data, dict):
         raise src.error((), "expected a mapping of study keys (name, records, speeds_kmh, ...)")
     try:
@@ -355,13 +472,16 @@ def parse_study(
     except ValidationError as exc:
         raise _pydantic_error(exc, src, data) from None
 
-    speeds = _grid(config.speeds_kmh, "speeds_kmh", "km/h", src)
-    periods = _grid(config.periods_s, "periods_s", "s", src)
+    speeds = _grid(config.speeds_kmh, "speeds_kmh", "km/h", src, SPEED_BOUNDS_KMH)
+    periods = _grid(config.periods_s, "periods_s", "s", src, PERIOD_BOUNDS_S)
+    _check_size(config, len(speeds) * len(periods), src, "speeds x periods")
     params = _model_params(config, src)
     options = _measure_options(config, src)
     if config.execution.backend == "dask" and config.execution.scheduler is None:
         pass  # a scheduler may come from the command line; checked when the run starts
     records = _resolve_records(config, src, Path(base_dir)) if resolve_records else ()
+    if records:
+        _check_size(config, len(records) * len(speeds) * len(periods), src, "cases")
     _check_window(config.window, records, src)
     canonical = canonical_json(config, records, params, options, speeds, periods)
     return Study(
@@ -517,7 +637,35 @@ def _value_at(data: Any, loc: Sequence[Any]) -> Any:
     return current
 
 
-def _grid(value: list[float] | GridRange, key: str, unit: str, src: _Source) -> tuple[float, ...]:
+def _check_size(config: StudyConfig, n: int, src: _Source, what: str) -> None:
+    """Refuse a grid larger than execution.max_cases, at the line of its longest axis."""
+    limit = config.execution.max_cases
+    if n <= limit:
+        return
+    longest = _axis_length(config.speeds_kmh) >= _axis_length(config.periods_s)
+    key = "speeds_kmh" if longest else "periods_s"
+    raise src.error(
+        (key,),
+        f"the study has {n} {what}, more than execution.max_cases = {limit}; expected a "
+        "smaller grid, or raise execution.max_cases (docs/config.md, Bounds)",
+    )
+
+
+def _axis_length(value: list[float] | GridRange) -> int:
+    if isinstance(value, GridRange):
+        return int((value.to - value.from_) / value.step) + 1
+    return len(value)
+
+
+def _grid(
+    value: list[float] | GridRange,
+    key: str,
+    unit: str,
+    src: _Source,
+    bounds: tuple[float, float] = (0.0, math.inf),
+) -> tuple[float, ...]:
+    if not isinstance(value, GridRange) and len(value) > MAX_AXIS_VALUES:
+        raise src.error((key,), f"{len(value)} values; expected at most {MAX_AXIS_VALUES}")
     if isinstance(value, GridRange):
         try:
             values = value.values()
@@ -530,6 +678,12 @@ def _grid(value: list[float] | GridRange, key: str, unit: str, src: _Source) -> 
     for i, v in enumerate(values):
         if not (math.isfinite(v) and v > 0):
             raise src.error((key, i), f"{v!r}: expected a finite number > 0 [{unit}]")
+        if not bounds[0] <= v <= bounds[1]:
+            raise src.error(
+                (key, i),
+                f"{v!r}: outside {bounds[0]:g} to {bounds[1]:g} {unit}; expected a value in that "
+                "range (docs/config.md, Bounds)",
+            )
     for i in range(1, len(values)):
         if values[i] <= values[i - 1]:
             raise src.error(
@@ -566,6 +720,15 @@ def _model_params(config: StudyConfig, src: _Source) -> Any:
                     (section, key),
                     f"unknown parameter{did}; expected one of {', '.join(names)} "
                     "(docs/config.md, railquake_cli/model/params.py)",
+                )
+            default = getattr(base, key)
+            if isinstance(values[key], bool) and not isinstance(default, bool):
+                raise src.error(
+                    (section, key),
+                    f"{values[key]!r}: true/false where {default!r} is the default; expected "
+                    + {int: "a whole number", float: "a number", str: "a string"}.get(
+                        type(default), "a value of the default's kind"
+                    ),
                 )
         try:
             parts[section] = base.with_overrides(values)

@@ -38,6 +38,7 @@ from railquake_cli.study.results import (
     CaseResult,
     ResultsWriter,
     read_header,
+    read_results,
 )
 from railquake_cli.study.search import SearchSettings, find_limit
 
@@ -361,6 +362,7 @@ def search_settings(study: Study) -> SearchSettings:
         max_extensions=s.max_extensions,
         check_zero=s.check_zero,
         qp_limit=qp if qp is not None else 0.8,
+        relative_tolerance=s.relative_tolerance,
     )
 
 
@@ -409,7 +411,20 @@ def _load_records(study: Study) -> list[Any]:
         key = (r.source, r.catalogue)
         if key not in sources:
             sources[key] = open_source(r.source, catalogue=r.catalogue, base_dir=r.base_dir)
-        out.append(sources[key].load(r.meta.id))
+        rec = sources[key].load(r.meta.id)
+        accel = np.asarray(rec.accel_g)
+        problem = (
+            f"{accel.size} sample(s), expected at least 2"
+            if accel.size < 2
+            else "all samples are zero, expected a ground motion that can be scaled to a PGA"
+            if not np.any(accel)
+            else None
+        )
+        if problem is not None:  # refused before the results file is created
+            raise study.error(
+                ("records",), f"record {r.meta.id} ({rec.meta.path or r.source}): {problem}"
+            )
+        out.append(rec)
     return out
 
 
@@ -492,9 +507,9 @@ def run_study(
     RunFailure
         A worker process died (the finished cases stay in the file, status partial).
     """
-    from railquake_cli.measures import MEASURE_NAMES, MEASURE_UNITS
-
     out = Path(out_path)
+    if out.is_symlink():  # lock and write the file itself: a second name must not bypass the lock
+        out = out.resolve()
     t_start = time.monotonic()
     with OutputLock(out):
         for stale in out.parent.glob(f"{out.name}.tmp-*"):  # left by a killed run; ours now
@@ -522,27 +537,11 @@ def run_study(
                 backup = out.with_name(f"{out.name}.bak-{stamp}")
                 out.rename(backup)
             workers = backend.n_dask_workers if backend.name == "dask" else options.workers
-            if resume:
-                writer = ResultsWriter.resume(out, options.command_line, workers, backend.name)
-            else:
-                out.parent.mkdir(parents=True, exist_ok=True)
-                writer = ResultsWriter.create(
-                    out,
-                    study.name,
-                    [rec.meta for rec in records],
-                    study.speeds_kmh,
-                    study.periods_s,
-                    MEASURE_NAMES,
-                    MEASURE_UNITS,
-                    study.text,
-                    study.sha256,
-                    config_canonical=study.canonical,
-                    record_pga_g=[rec.pga_g for rec in records],
-                    max_evaluations=search_settings(study).max_evaluations,
-                    command_line=options.command_line,
-                    workers=workers,
-                    backend=backend.name,
-                )
+            try:
+                writer = _open_writer(resume, out, study, records, options, workers, backend.name)
+            except (OSError, RuntimeError) as exc:
+                raise write_failure(out, exc, _cases_in_file(out), study.n_cases) from None
+            n_safe = 0
             try:
                 states = writer.states()
                 redo = {CASE_PENDING, CASE_FAILED} if options.retry_failed else {CASE_PENDING}
@@ -571,6 +570,8 @@ def run_study(
                         f"{len(study.periods_s)} periods) on {where} -> {out}",
                     )
 
+                n_safe = int(np.count_nonzero(states != CASE_PENDING))  # finished in the file
+
                 def feed() -> Iterator[CaseTask]:
                     for idx in todo:
                         if stopper.stop_now():
@@ -578,7 +579,12 @@ def run_study(
                         yield tasks[idx]
 
                 for idx, result in backend.map_unordered(run_case, feed()):
-                    writer.write_case(*idx, result)
+                    try:
+                        writer.write_case(*idx, result)
+                    except (OSError, RuntimeError) as exc:
+                        writer.abandon()
+                        raise write_failure(out, exc, n_safe, study.n_cases) from None
+                    n_safe += int(states[idx] == CASE_PENDING)
                     progress.add(result)
                     if sink is not None:
                         sink.case(progress, idx, tasks[idx].label, result)
@@ -586,7 +592,11 @@ def run_study(
                 status = "complete" if not np.any(final == CASE_PENDING) else "partial"
                 writer.set_status(status)
             finally:
-                writer.close()
+                try:
+                    writer.close()
+                except (OSError, RuntimeError) as exc:
+                    writer.abandon()
+                    raise write_failure(out, exc, n_safe, study.n_cases) from None
     counts = {int(s): int(np.count_nonzero(final == s)) for s in np.unique(final)}
     summary = RunSummary(
         out_path=out,
@@ -603,6 +613,79 @@ def run_study(
     if sink is not None:
         sink.finish(progress, _summary_text(summary))
     return summary
+
+
+def _open_writer(
+    resume: bool,
+    out: Path,
+    study: Study,
+    records: Any,
+    options: RunOptions,
+    workers: int,
+    backend: str,
+) -> ResultsWriter:
+    """Resume ``out`` or create it for the study."""
+    from railquake_cli.measures import MEASURE_NAMES, MEASURE_UNITS
+
+    if resume:
+        return ResultsWriter.resume(out, options.command_line, workers, backend)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    return ResultsWriter.create(
+        out,
+        study.name,
+        [rec.meta for rec in records],
+        study.speeds_kmh,
+        study.periods_s,
+        MEASURE_NAMES,
+        MEASURE_UNITS,
+        study.text,
+        study.sha256,
+        config_canonical=study.canonical,
+        record_pga_g=[rec.pga_g for rec in records],
+        max_evaluations=search_settings(study).max_evaluations,
+        command_line=options.command_line,
+        workers=workers,
+        backend=backend,
+    )
+
+
+def _cases_in_file(path: Path) -> int:
+    """Finished cases in a results file (0 when it cannot be read)."""
+    try:
+        return int(np.count_nonzero(read_results(path).state != CASE_PENDING))
+    except Exception:
+        return 0
+
+
+def write_failure(path: Path, exc: BaseException, safe: int, total: int) -> RunFailure:
+    """One line for a results file that could not be written: a full disk says so and how many
+    cases are safe in the file (the next ``rq run`` resumes from them)."""
+    import errno
+    import shutil
+
+    text = str(exc)
+    full = getattr(exc, "errno", None) == errno.ENOSPC or "No space left" in text
+    full = full or "errno = 28" in text
+    if not full:
+        try:
+            full = shutil.disk_usage(path.parent).free < 1 << 20
+        except OSError:
+            pass
+    if full:
+        failure = RunFailure(
+            f"{path}: no space left on device ({safe} of {total} cases are safe in the file); "
+            "free space and rerun to resume"
+        )
+    else:
+        first = text.splitlines()[0] if text else type(exc).__name__
+        failure = RunFailure(
+            f"{path}: cannot write the results file ({first}; {safe} of {total} cases are safe "
+            "in the file); rerun to resume"
+        )
+    # HDF5 keeps a file whose close failed open and would flush it again at interpreter exit,
+    # which crashes (SIGSEGV) on the same full disk: the CLI ends the process without that
+    failure.hdf5_unclosed = True  # type: ignore[attr-defined]
+    return failure
 
 
 def _summary_text(s: RunSummary) -> str:

@@ -15,7 +15,7 @@ import socket
 from pathlib import Path
 from types import TracebackType
 
-from railquake_cli.errors import LockHeld
+from railquake_cli.errors import InputError, LockHeld
 
 
 def lock_path(results_path: Path | str) -> Path:
@@ -39,8 +39,14 @@ class OutputLock:
         self._fd: int | None = None
 
     def acquire(self) -> OutputLock:
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as exc:
+            raise InputError(
+                f"{self.results_path}: cannot write there (lock file {self.path}: "
+                f"{exc.strerror or exc}); write elsewhere with -o"
+            ) from None
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:

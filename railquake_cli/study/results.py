@@ -322,25 +322,157 @@ def _text(value: Any) -> str:
     return str(value)
 
 
+_HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
+
+
+def _stored_eof(path: Path) -> tuple[int, int] | None:
+    """(base address + end-of-file address stored in the HDF5 superblock, file size), read from
+    the superblock bytes without HDF5; None when the file has no superblock this parser knows
+    (HDF5 itself then decides). A file shorter than its stored end of file is truncated."""
+    size = path.stat().st_size
+    with open(path, "rb") as fh:
+        offset = 0
+        while offset + 8 <= size and offset <= 1 << 20:  # signature at 0, 512, 1024, 2048, ...
+            fh.seek(offset)
+            head = fh.read(96)
+            if head[:8] == _HDF5_SIGNATURE:
+                break
+            offset = 512 if offset == 0 else offset * 2
+        else:
+            return None
+    version = head[8] if len(head) > 8 else -1
+    try:
+        if version in (2, 3):
+            n_off = head[9]
+            pos = 12
+        elif version in (0, 1):
+            n_off = head[13]
+            pos = 24 + (4 if version == 1 else 0)
+        else:
+            return None
+        if n_off not in (2, 4, 8):
+            return None
+        fields = [
+            int.from_bytes(head[pos + n * n_off : pos + (n + 1) * n_off], "little")
+            for n in range(3)
+        ]
+    except IndexError:
+        return None
+    base, eof = fields[0], fields[2]
+    if len(head) < pos + 3 * n_off:
+        return (1 << 62, size)  # the superblock itself is cut
+    return base + eof, size
+
+
+def check_not_truncated(path: Path | str) -> None:
+    """ResultsError naming the file when it is shorter than its HDF5 superblock says (a copy
+    cut short, a full disk): HDF5's SWMR-read open would otherwise wait for the missing bytes
+    for ever. A file an ``rq run`` is writing now may be caught between two flushes: it is
+    looked at again for a moment before being called truncated."""
+    import time
+
+    from railquake_cli.study.lock import is_locked
+
+    path = Path(path)
+    deadline = time.monotonic() + 2.0
+    while True:
+        found = _stored_eof(path)
+        if found is None or found[1] >= found[0]:
+            return
+        if not is_locked(path) or time.monotonic() > deadline:
+            break
+        time.sleep(0.05)
+    stored, size = found
+    what = (
+        "its HDF5 superblock is cut"
+        if stored >= 1 << 62
+        else f"{size} bytes, the HDF5 superblock says {stored}"
+    )
+    raise ResultsError(
+        f"{path}: truncated results file ({what}); it was cut short (an incomplete copy or "
+        "a full disk): copy it again, or rerun the study with `rq run --fresh`"
+    )
+
+
+def _h5_message(exc: BaseException) -> str:
+    return str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+
+
+def open_h5_read(path: Path | str) -> Any:
+    """The one safe way to open a results file (or any HDF5 file rq reads) for reading.
+
+    Checks the file's length against its superblock first (a truncated file is refused at
+    once, it would hang HDF5's SWMR reader), then opens it in plain read mode, which verifies
+    the metadata without SWMR's retries; only a file whose "open for writing" flag is set (a
+    run is writing it, or was killed) is opened in SWMR-read mode. HDF5's own file locking is
+    off (``rq run`` has its lock file; a reader's HDF5 lock would make the writer's reopen
+    fail). Raises ResultsError naming the file.
+    """
+    import h5py
+
+    path = Path(path)
+    if not path.exists():
+        raise ResultsError(f"{path}: no such results file")
+    if path.is_dir():
+        raise ResultsError(f"{path}: is a directory, expected a results file written by `rq run`")
+    try:
+        check_not_truncated(path)
+    except OSError as exc:
+        raise ResultsError(f"{path}: cannot read it ({exc.strerror or exc})") from None
+    try:
+        return h5py.File(path, "r", libver="latest", locking=False)
+    except OSError as exc:
+        first = _h5_message(exc)
+        if "already open for write" not in first and "file is already open" not in first:
+            raise ResultsError(
+                f"{path}: not a readable HDF5 file ({first}); "
+                "expected a results file written by `rq run`"
+            ) from None
+    try:
+        return h5py.File(path, "r", libver="latest", swmr=True, locking=False)
+    except OSError as exc:
+        raise ResultsError(
+            f"{path}: not a readable HDF5 file ({_h5_message(exc)}); "
+            "expected a results file written by `rq run`"
+        ) from None
+
+
+def is_results_file(path: Path | str) -> bool:
+    """Whether ``path`` may be a railquake results file: HDF5 whose ``format`` attribute is
+    ``railquake-results``, or an HDF5 file too damaged to tell (truncated, unreadable); never
+    raises. Output guards use it: no command overwrites a results file, even with --force."""
+    import h5py
+
+    path = Path(path)
+    try:
+        if not path.is_file():
+            return False
+        found = _stored_eof(path)
+    except OSError:
+        return False
+    if found is None:
+        return False
+    if found[1] < found[0]:
+        return True  # an HDF5 file cut short: cannot tell, keep it
+    for swmr in (False, True):
+        try:
+            with h5py.File(path, "r", libver="latest", swmr=swmr, locking=False) as f:
+                return _text(f.attrs.get("format", "")) == FORMAT_NAME
+        except Exception:
+            continue
+    return True
+
+
 class _open_read:
-    """Context manager: open a results file for reading (SWMR-read, so crashed files open too)."""
+    """Context manager: open a results file for reading (:func:`open_h5_read`: crashed and
+    live files open too, truncated ones are refused at once)."""
 
     def __init__(self, path: Path | str) -> None:
         self.path = Path(path)
         self.file: Any = None
 
     def __enter__(self) -> Any:
-        import h5py
-
-        if not self.path.exists():
-            raise ResultsError(f"{self.path}: no such results file")
-        try:
-            self.file = h5py.File(self.path, "r", libver="latest", swmr=True)
-        except OSError as exc:
-            raise ResultsError(
-                f"{self.path}: not a readable HDF5 file ({str(exc).splitlines()[0]}); "
-                "expected a results file written by `rq run`"
-            ) from None
+        self.file = open_h5_read(self.path)
         return self.file
 
     def __exit__(self, *exc: object) -> None:
@@ -571,7 +703,7 @@ class ResultsWriter:
             else np.asarray(record_pga_g, dtype=np.float64)
         )
         columns = _record_columns(records)
-        with h5py.File(tmp, "w", libver="latest") as f:
+        with h5py.File(tmp, "w", libver="latest", locking=False) as f:
             f.attrs["format"] = FORMAT_NAME
             f.attrs["format_version"] = FORMAT_VERSION
             f.attrs["name"] = name
@@ -608,7 +740,9 @@ class ResultsWriter:
     ) -> ResultsWriter:
         import h5py
 
-        f = h5py.File(path, "r+", libver="latest")
+        # no HDF5 file lock: rq run has its own lock file (study/lock.py), and HDF5's exclusive
+        # lock would fail whenever a reader happens to be opening the file (issue 11)
+        f = h5py.File(path, "r+", libver="latest", locking=False)
         try:
             f.swmr_mode = True
             sessions = f["provenance"]["sessions"]
@@ -654,7 +788,7 @@ class ResultsWriter:
         path = Path(path)
         read_header(path)  # ResultsError if not ours
         try:
-            probe = h5py.File(path, "r+", libver="latest")
+            probe = h5py.File(path, "r+", libver="latest", locking=False)
         except OSError:
             _rebuild(path)
         else:
@@ -723,6 +857,18 @@ class ResultsWriter:
         if status not in ("complete", "partial"):
             raise ValueError(f"set_status: {status!r}, expected complete or partial")
         self._status = status
+
+    def abandon(self) -> None:
+        """Close the file after a failed write (a full disk) without writing anything more:
+        its finished cases stay as the last successful flush left them, and the next
+        ``rq run`` rebuilds it like the file of a killed run."""
+        f, self._f = self._f, None
+        if f is None:
+            return
+        try:
+            f.close()
+        except Exception:  # the close's own flush fails on the same full disk
+            pass
 
     def close(self) -> None:
         """Record the session's end and status and close the file."""
@@ -903,12 +1049,51 @@ def _rebuild(path: Path) -> None:
     Only cases whose ``state`` says finished are copied (a case being written at the kill may
     have some of its datasets written and its state still pending: it is dropped, to be rerun).
     """
+    tmp = path.with_name(f"{path.name}.tmp-{os.getpid()}")
+    import contextlib
+    import errno
+    import io
+    import shutil
+
+    try:
+        free = shutil.disk_usage(path.parent).free
+    except OSError:
+        free = None
+    if free is not None and free < path.stat().st_size + (1 << 20):
+        raise OSError(errno.ENOSPC, f"No space left on device to rebuild {path}")
+    previous_hook = sys.unraisablehook
+    sys.unraisablehook = _quiet_h5_dealloc(previous_hook)
+    noise = io.StringIO()  # h5py prints the failures of freeing objects on a full disk
+    try:
+        with contextlib.redirect_stderr(noise):
+            _rebuild_into(path, tmp)
+    finally:
+        sys.unraisablehook = previous_hook
+    _fsync_path(tmp)
+    os.replace(tmp, path)
+    _fsync_dir(path.parent)
+
+
+def _quiet_h5_dealloc(previous: Any) -> Any:
+    """An unraisable-exception hook that drops h5py's errors from freeing objects of a file
+    whose writes fail (a full disk: the error that matters is raised, once, by the write)."""
+
+    def hook(unraisable: Any) -> None:
+        if "h5py" in repr(getattr(unraisable, "object", "")) or isinstance(
+            unraisable.exc_value, RuntimeError
+        ):
+            return
+        previous(unraisable)
+
+    return hook
+
+
+def _rebuild_into(path: Path, tmp: Path) -> None:
     import h5py
 
-    tmp = path.with_name(f"{path.name}.tmp-{os.getpid()}")
     try:
-        with h5py.File(path, "r", libver="latest", swmr=True) as src:
-            with h5py.File(tmp, "w", libver="latest") as dst:
+        with h5py.File(path, "r", libver="latest", swmr=True, locking=False) as src:
+            with h5py.File(tmp, "w", libver="latest", locking=False) as dst:
                 for key, value in src.attrs.items():
                     if key not in ("status", "started_at", "ended_at"):
                         dst.attrs[key] = value
@@ -959,15 +1144,15 @@ def _rebuild(path: Path) -> None:
                 dsess.resize((sessions.shape[0],))
                 if sessions.shape[0]:
                     dsess[...] = sessions
-    except (OSError, KeyError) as exc:
+    except (OSError, RuntimeError, KeyError) as exc:
         tmp.unlink(missing_ok=True)
+        text = str(exc)
+        if "No space left" in text or "errno = 28" in text or isinstance(exc, RuntimeError):
+            raise  # a full disk (or a failed write): the old file is intact, rerun later
         raise ResultsError(
             f"{path}: could not recover the interrupted results file ({exc}); "
             "start over with `rq run --fresh`"
         ) from None
-    _fsync_path(tmp)
-    os.replace(tmp, path)
-    _fsync_dir(path.parent)
 
 
 def _argv() -> str:

@@ -18,6 +18,13 @@ safe); its evaluation's payload is returned, so no extra run is needed for the l
 bracket invariant (lower end safe, upper end unsafe) holds whatever the response, so for a
 non-monotone response the final bracket still contains a safe → unsafe transition.
 
+With ``relative_tolerance`` set (bisection only), step 3 stops on the bracket's width relative
+to the limit instead of a fixed number of halvings: halve ``[lo, hi]`` linearly until its lower
+end is positive (at most ``steps`` halvings: the *bracketing step*; a limit below
+pga_max/2**steps is then reported at that absolute resolution), then bisect geometrically
+(mid = √(lo·hi)) until (hi − lo)/lo ≤ ``relative_tolerance``. Every limit then has the same
+relative resolution, where a fixed count gives low limits a coarse one (issue 9).
+
 ``illinois`` is regula falsi on f(a) = max_qp(a) − qp_limit with the Illinois modification (the
 retained end's f is halved when the same end is kept twice), each new point kept at least half
 the target width inside the bracket (so a converged estimate straddles the root and finishes),
@@ -67,6 +74,7 @@ class SearchSettings:
     max_extensions: int = 2
     check_zero: bool = True
     qp_limit: float = 0.8
+    relative_tolerance: float | None = None
 
     def __post_init__(self) -> None:
         if self.method not in ("bisection", "illinois"):
@@ -77,6 +85,13 @@ class SearchSettings:
             raise ValueError(f"steps {self.steps!r}: expected an integer >= 1")
         if not (math.isfinite(self.pga_max_g) and self.pga_max_g > 0):
             raise ValueError(f"pga_max_g {self.pga_max_g!r}: expected a number > 0")
+        if self.relative_tolerance is not None:
+            if not (0 < self.relative_tolerance < 1):
+                raise ValueError(
+                    f"relative_tolerance {self.relative_tolerance!r}: expected 0 < value < 1"
+                )
+            if self.method != "bisection":
+                raise ValueError("relative_tolerance applies to the bisection method only")
 
     @property
     def max_evaluations(self) -> int:
@@ -84,6 +99,11 @@ class SearchSettings:
         bounds = 1 + (self.max_extensions if self.on_safe_at_bound == "extend" else 0)
         zero = 1  # check_zero, or the final run at zero when nothing above it was safe
         refine = self.steps if self.method == "bisection" else 4 * self.steps + 2
+        if self.relative_tolerance is not None:
+            # geometric halvings from hi/lo <= 2**steps down to (1 + tol)
+            ratio = self.steps * math.log(2.0)
+            geo = max(1, math.ceil(math.log2(ratio / math.log1p(self.relative_tolerance))) + 1)
+            refine = self.steps + geo
         return bounds + zero + refine
 
 
@@ -179,7 +199,25 @@ def find_limit(evaluate: Evaluate, settings: SearchSettings) -> SearchOutcome:
         qp_lo, payload_lo, lo_known = qp0, payload0, True
 
     target = (hi - lo) / 2.0**settings.steps
-    if settings.method == "bisection":
+    if settings.relative_tolerance is not None:
+        tol = settings.relative_tolerance
+        n_lin = 0
+        while lo <= 0.0 and n_lin < settings.steps:  # the bracketing step
+            mid = 0.5 * (lo + hi)
+            is_unsafe, qp, payload = run(mid)
+            n_lin += 1
+            if is_unsafe:
+                hi, qp_hi = mid, qp
+            else:
+                lo, qp_lo, payload_lo, lo_known = mid, qp, payload, True
+        while lo > 0.0 and (hi - lo) / lo > tol * (1 + 1e-12):
+            mid = math.sqrt(lo * hi)
+            is_unsafe, qp, payload = run(mid)
+            if is_unsafe:
+                hi, qp_hi = mid, qp
+            else:
+                lo, qp_lo, payload_lo, lo_known = mid, qp, payload, True
+    elif settings.method == "bisection":
         for _ in range(settings.steps):
             mid = 0.5 * (lo + hi)
             is_unsafe, qp, payload = run(mid)

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from railquake_cli.errors import ParameterError
+from railquake_cli.errors import ParameterError, RecordError
 
 
 def simulate_one(
@@ -27,6 +27,19 @@ def simulate_one(
     from railquake_cli.model.params import ModelParams
     from railquake_cli.model.run import prepare_case
     from railquake_cli.records import load_record
+    from railquake_cli.study.config import PERIOD_BOUNDS_S, SPEED_BOUNDS_KMH
+
+    for option, value, (lo, hi), unit in (
+        ("--speed", speed_kmh, SPEED_BOUNDS_KMH, "km/h"),
+        ("--period", period_s, PERIOD_BOUNDS_S, "s"),
+    ):
+        if not (np.isfinite(value) and lo <= value <= hi):
+            raise ParameterError(
+                f"{option} {value:g}: outside {lo:g} to {hi:g} {unit}; expected a value in that "
+                "range (docs/config.md, Bounds)"
+            )
+    if not (np.isfinite(pga_g) and 0 <= pga_g <= 20):
+        raise ParameterError(f"--pga {pga_g:g}: expected a PGA from 0 to 20 g")
 
     params = ModelParams()
     window_cfg = None
@@ -70,6 +83,14 @@ def simulate_one(
         rec = load_record(record_name, base_dir=base_dir) if base_dir else load_record(record_name)
     acc = np.asarray(rec.accel_g, dtype=float)
     dt = rec.meta.dt_s
+    where = rec.meta.path or record_name
+    if acc.size < 2:
+        raise RecordError(f"{where}: NPTS = {acc.size}; expected at least 2 samples")
+    if not np.any(acc):
+        raise RecordError(
+            f"{where}: all {acc.size} samples are zero; expected a ground motion (one that can "
+            "be scaled to --pga)"
+        )
     total = (acc.size - 1) * dt
     if window_start_s is None:
         from railquake_cli.study.config import WindowConfig
@@ -98,3 +119,43 @@ def simulate_one(
         "cars": params.train.cars,
     }
     return case, result, meta
+
+
+MAX_MODES = ("wheel_lift", "flange_climb", "lateral_force")
+"""What the maximum Q/P of a run is made of (``rq simulate``'s ``mode_of_max``)."""
+
+
+def mode_of_max(result: Any, flange_clearance_m: float) -> dict[str, Any]:
+    """Classify a run's maximum Q/P (issue 10): ``wheel_lift`` (the wheel had lifted, P < the
+    lifted-wheel load, while pushing outward: Q/P = QP_LIFTED), ``flange_climb`` (the wheel's
+    flange was in contact with its rail, |Δy| beyond the clearance toward that wheel) or
+    ``lateral_force`` (tread forces only: creep and the cone's normal-force component).
+
+    Needs the run's histories for the flange test (the wheel–rail displacement at the history
+    sample nearest the time of the maximum); without them the mode is ``None`` unless lifted.
+    Returns ``{"mode_of_max", "flange_contact_at_max", "wheel_rail_dy_at_max_m"}``."""
+    from railquake_cli.model.contact import QP_LIFTED
+
+    out: dict[str, Any] = {
+        "mode_of_max": None,
+        "flange_contact_at_max": None,
+        "wheel_rail_dy_at_max_m": None,
+    }
+    name = str(result.wheel_of_max)
+    hist = result.histories
+    if hist is not None and "/" in name and hist.get("wheel_rail_dy_m") is not None:
+        car_s, ws_s, side = name.split("/")
+        column = (int(car_s.removeprefix("car")) - 1) * 4 + int(ws_s.removeprefix("ws")) - 1
+        times = np.asarray(hist["time_s"], dtype=float)
+        dy_all = np.asarray(hist["wheel_rail_dy_m"], dtype=float)
+        if times.size and 0 <= column < dy_all.shape[1]:
+            k = int(np.argmin(np.abs(times - float(result.time_of_max_s))))
+            dy = float(dy_all[k, column])
+            outward = dy if side == "L" else -dy  # y to the left: the left wheel flanges at +Δy
+            out["wheel_rail_dy_at_max_m"] = dy
+            out["flange_contact_at_max"] = bool(outward > flange_clearance_m)
+    if result.max_qp >= QP_LIFTED:
+        out["mode_of_max"] = "wheel_lift"
+    elif out["flange_contact_at_max"] is not None:
+        out["mode_of_max"] = "flange_climb" if out["flange_contact_at_max"] else "lateral_force"
+    return out

@@ -149,7 +149,8 @@ def drive_kernel(
 
     No pre-roll, no irregularity ramp (the irregularity, zero by default, is on from t = 0),
     ``sample_every = 1`` so that every output has ``n_steps + 1`` samples at t = i·dt. The
-    criterion is disabled (limits +inf) and the run never stops early.
+    criterion is disabled (limits +inf) and the run never stops early; there are no bump stops
+    (zero stop rows).
     """
     sol = solver if solver is not None else SolverParams()
     theta = float(sol.theta)
@@ -192,7 +193,7 @@ def drive_kernel(
         np.array([float(x0_m)]), np.ascontiguousarray(vehicle.ws_x, dtype=np.float64),
         float(speed_mps), u0, np.zeros_like(u0),
         int(vehicle.probe_dof), np.ascontiguousarray(cp, dtype=np.float64),
-        int(bridge.n_spans), bgeo, bridge.omega_rps, bridge.zeta, bridge.gamma,
+        np.zeros((0, u0.shape[1])), np.array([np.inf, 1.0]), int(bridge.n_spans), bgeo, bridge.omega_rps, bridge.zeta, bridge.gamma,
         np.ascontiguousarray(bridge.lat_phi), int(bridge.n_lat_modes), int(bridge.n_lat_local),
         int(bridge.vert_offset), int(bridge.n_vert), bridge.vert_scale, int(bridge.tors_offset),
         int(bridge.n_tors), bridge.tors_scale, np.ascontiguousarray(obs, dtype=np.float64),
@@ -200,6 +201,7 @@ def drive_kernel(
         limits, 1, 1, False, float(sol.tolerance_N), int(sol.max_iterations),
         float(sol.divergence_m),
         0, 0, tacc, tvel, tdisp, tw, np.zeros((3, nm)), ns, True, hq, hp, hdy, hbody,
+        np.zeros((ns, 0)),
     )  # fmt: skip
     track = tacc / np.where(tw > 0, tw, 1.0)
     return KernelOutput(stats=stats, track=track, Q=hq, P=hp, dy=hdy, probe_accel=hbody[:, 0])

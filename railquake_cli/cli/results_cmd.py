@@ -232,6 +232,8 @@ def rank_command(
     (--bootstrap) gives every COV a 90 % interval (BCa), each measure its chance of ranking
     first, and the measures not distinguishable from the best ("tie: A, B"). See docs/reduce.md.
     """
+    import numpy as np
+
     _exclusive(as_json=as_json, as_csv=as_csv)
     res = load_results(results)
     red = reduce_results(
@@ -273,6 +275,30 @@ def rank_command(
                         f"{boot.tie_fraction:g} of the record resamples"
                     ),
                 },
+            }
+        if res.realizations > 1 and res.realization_measures is not None:
+            from railquake_cli.reduce.cov import within_record_cov
+
+            assert res.realization_state is not None
+            sel = slice(None)
+            if speed_kmh is not None:
+                j0 = int(np.flatnonzero(np.isclose(res.speeds_kmh, speeds[0]))[0])
+                sel = slice(j0, j0 + 1)
+            wc = within_record_cov(res.realization_measures[:, sel], res.realization_state[:, sel])
+            extra["realizations"] = res.realizations
+            extra["within_record_cov"] = {m: wc[:, :, i] for i, m in enumerate(measures)}
+            extra["noise_dominated"] = {
+                _key(v): {
+                    _key(t): [
+                        m
+                        for i, m in enumerate(measures)
+                        if np.isfinite(cov.cov[j, k, i])
+                        and np.isfinite(wc[j, k, i])
+                        and cov.cov[j, k, i] <= wc[j, k, i]
+                    ]
+                    for k, t in enumerate(periods)
+                }
+                for j, v in enumerate(speeds)
             }
         band_dicts = [_band_dict(b) for b in bands.bands]
         if boot is not None:
@@ -418,6 +444,28 @@ def rank_command(
         title=f"Ranking per period by mean COV over {over} (measure, mean COV"
         + (", p = chance of ranking first)" if boot is not None else ")"),
     )
+    if res.realizations > 1 and res.realization_measures is not None:
+        from railquake_cli.reduce.cov import within_record_cov
+
+        assert res.realization_state is not None
+        sel_j = [int(np.flatnonzero(np.isclose(res.speeds_kmh, v))[0]) for v in speeds]
+        wc = within_record_cov(res.realization_measures[:, sel_j], res.realization_state[:, sel_j])
+        wrows: list[list[Any]] = []
+        for i, m in enumerate(measures):
+            cells_w: list[Any] = [m]
+            for k in range(len(periods)):
+                between = float(np.nanmean(cov.cov[:, k, i]))
+                within = float(np.nanmean(wc[:, k, i]))
+                flag = " !" if math.isfinite(within) and between <= within else ""
+                cells_w.append(f"{format_value(between)} / {format_value(within)}{flag}")
+            wrows.append(cells_w)
+        print_table(
+            ["measure"] + [f"{t:g} s" for t in periods],
+            wrows,
+            title=f"Between-record COV / mean within-record COV over {res.realizations} "
+            "realizations (mean over speeds; !: between not above within, the ranking reads "
+            "noise)",
+        )
     if boot is not None:
         verdicts = []
         for k, t in enumerate(periods):

@@ -343,7 +343,7 @@ def status_data(path: str | Path) -> dict[str, Any]:
         "periods_s": res.periods_s.tolist(),
         "config_sha256": res.config_sha256,
         "version": res.rq_version,
-        "realizations": 1,  # irregularity realizations per case (issue 9: K > 1 not built yet)
+        "realizations": res.realizations,
         "reader_version": __version__,
         "created_at": res.created_at,
         "sessions": len(res.sessions),

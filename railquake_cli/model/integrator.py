@@ -8,6 +8,13 @@ through the wheel–rail forces, which are iterated at every step until they cha
 forces, an iteration only updates the wheelset DOFs (through the 16×16 block of K̂⁻¹) and the
 bridge modes under the train, not the whole system.
 
+Secondary lateral bump stops (``stop_g`` rows of the body–bogie deflections δ = g·U, ``stop_par``
+= [clearance, stiffness]; clearance +inf or no rows: none) are the vehicle's only nonlinear
+element besides the wheels. Their force k·(|δ| − clearance)·sign(δ) beyond the clearance enters
+the Wilson-θ load at t + θΔt explicitly, at the deflection predicted from the step's start,
+δ = g·(U + θΔt·U̇) (so the linear part's factorisation is kept; with ω·Δt ≈ 0.01–0.03 for
+1e6–1e7 N/m the explicit term is far from any stability limit, docs/model-vehicle.md).
+
 Both bodies are written in coordinates relative to the rigidly translating ground (DESIGN §2.4):
 the bridge carries the effective load −Γ_k·a_g per mode and every lateral DOF of the train
 −m·a_g. Two implementations with one signature: :func:`run_kernel_numba` (explicit loops, numba)
@@ -249,6 +256,24 @@ def _box_add_numpy(acc, vel, disp, w, u_step, m, half_m, even_m, n_track, va, vv
             w[kk] += wt
 
 
+@numba.njit(cache=True, inline="always", fastmath={"reassoc", "contract"})
+def _add_bumpstops(Rh, U, Vv, c, nd, n_stop, stop_g, clear, k, td):  # noqa: PLR0913
+    """Add the secondary lateral bump stops' generalised forces −F_s·g_s of car ``c`` to the
+    Wilson-θ load ``Rh`` at t + θΔt: F_s = k·(|δ_s| − clearance)·sign(δ_s) beyond the clearance,
+    explicit, at the deflection predicted from the step's start, δ_s = g_s·(U + θΔt·U̇)."""
+    for s in range(n_stop):
+        d = 0.0
+        for i in range(nd):
+            d += stop_g[s, i] * (U[c, i] + td * Vv[c, i])
+        ad = abs(d)
+        if ad > clear:
+            f = k * (ad - clear)
+            if d < 0.0:
+                f = -f
+            for i in range(nd):
+                Rh[i] -= f * stop_g[s, i]
+
+
 # Reassociation lets LLVM vectorise the small dense products; NaN/inf semantics are kept (the
 # divergence check relies on NaN comparisons), so no "fast" flags beyond these two.
 @numba.njit(cache=True, fastmath={"reassoc", "contract"})
@@ -276,6 +301,8 @@ def run_kernel_numba(
     V0: NDArray[np.float64],
     body_y_dof: int,
     cp: NDArray[np.float64],
+    stop_g: NDArray[np.float64],
+    stop_par: NDArray[np.float64],
     # bridge
     n_spans: int,
     bgeo: NDArray[np.float64],
@@ -320,6 +347,7 @@ def run_kernel_numba(
     hist_P: NDArray[np.float64],
     hist_dy: NDArray[np.float64],
     hist_body: NDArray[np.float64],
+    hist_stop: NDArray[np.float64],
 ) -> NDArray[np.float64]:
     """One run; see the module docstring. Arrays are filled in place; returns the stats."""
     wc = wilson_constants(dt, theta)
@@ -436,6 +464,13 @@ def run_kernel_numba(
     live = np.zeros(nm, dtype=np.int64)
     n_live = 0
     Rh_all = np.zeros((n_cars, nd))
+    # secondary lateral bump stops: rows g_s of the deflections δ_s = g_s·U; disabled (no force
+    # evaluated) when the clearance is +inf
+    n_stop = stop_g.shape[0]
+    stop_clear = stop_par[0]
+    stop_k = stop_par[1]
+    stops_on = n_stop > 0 and stop_clear < math.inf
+    td = theta * dt
     # track-surface output: sums and weights of the centred box average of the absolute motion
     # over each sample interval (width sample_every steps, half weights at the ends when it is
     # even; anti-aliasing), accumulated into the whole record's arrays (normalised by the caller)
@@ -568,6 +603,8 @@ def run_kernel_numba(
                     for p in range(c_ptr[i], c_ptr[i + 1]):
                         acc += c_val[p] * tmp[c_idx[p]]
                     Rh[i] += acc + Mdiag[i] * (a0 * U[c, i] + a2 * Vv[c, i] + 2.0 * A[c, i])
+                if stops_on:
+                    _add_bumpstops(Rh, U, Vv, c, nd, n_stop, stop_g, stop_clear, stop_k, td)
                 for i in range(nd):
                     Rh_all[c, i] = Rh[i]
                 for jj in range(nwd):
@@ -852,6 +889,11 @@ def run_kernel_numba(
                             hist_dy[n_sample, g] = dyw[g]
                         for c in range(n_cars):
                             hist_body[n_sample, c] = A[c, body_y_dof] + ag1
+                            for s in range(n_stop):
+                                dst = 0.0
+                                for i in range(nd):
+                                    dst += stop_g[s, i] * U[c, i]
+                                hist_stop[n_sample, c * n_stop + s] = dst
                     n_sample += 1
             if stats[8] > 0 and stop_on_exceed:
                 stats[7] = 1.0
@@ -867,11 +909,12 @@ def run_kernel_numba(
 def run_kernel_numpy(
     n_steps, dt, theta, preroll_steps, ramp_steps, sample_every, ag, vg, dg,
     Mdiag, C, Khat_inv, ws_dofs, lat_mass, Fgrav, car_x0, ws_x, speed, U0, V0, body_y_dof, cp,
-    n_spans, bgeo, omega, zeta, gamma, lat_phi, n_lat_modes, n_lat_local, vert_offset, n_vert,
-    vert_scale, tors_offset, n_tors, tors_scale, obs, q_init, qd_init, irr, irr_x0, irr_dx,
+    stop_g, stop_par, n_spans, bgeo, omega, zeta, gamma, lat_phi, n_lat_modes, n_lat_local,
+    vert_offset, n_vert, vert_scale, tors_offset, n_tors, tors_scale, obs, q_init, qd_init, irr,
+    irr_x0, irr_dx,
     limits, min_dur_steps, qp_avg_steps, stop_on_exceed, tol, max_iter, div_lim,
     track_offset, track_from, track_acc, track_vel, track_disp, track_w, state_end,
-    n_hist, hist_on, hist_Q, hist_P, hist_dy, hist_body,
+    n_hist, hist_on, hist_Q, hist_P, hist_dy, hist_body, hist_stop,
 ):  # fmt: skip
     """Pure-numpy twin of :func:`run_kernel_numba` (same arguments, same results): vectorised
     over cars, wheelsets and modes; it projects loads onto every bridge mode and rebuilds every
@@ -918,6 +961,8 @@ def run_kernel_numpy(
     n_track = track_acc.shape[0]
     half_m = sample_every // 2
     even_m = sample_every % 2 == 0
+    stop_clear, stop_k = stop_par[0], stop_par[1]
+    stops_on = stop_g.shape[0] > 0 and stop_clear < math.inf
 
     def bridge_loads(Fcn, span, xi, sin_l, sin_v, sin_t, idx_l, idx_v, idx_t):
         F = Fcn.reshape(n_ws, 4)
@@ -955,6 +1000,10 @@ def run_kernel_numpy(
             Rh = np.repeat((Fgrav - lat_mass * ag_th)[None, :], n_cars, axis=0)
             Rh[:, ws_dofs] += (1.0 - theta) * Fc
             Rh += (a1 * U + 2.0 * Vv + a3 * A) @ C.T + Mdiag * (a0 * U + a2 * Vv + 2.0 * A)
+            if stops_on:
+                d = (U + theta * dt * Vv) @ stop_g.T
+                f = stop_k * np.maximum(np.abs(d) - stop_clear, 0.0) * np.sign(d)
+                Rh -= f @ stop_g
             base = Rh @ Khat_inv.T
             rb = (1.0 - theta) * Fb - gamma * ag_th + a0 * q + a2 * qd + 2.0 * qdd
             rb += two_zw * (a1 * q + 2.0 * qd + a3 * qdd)
@@ -1081,6 +1130,7 @@ def run_kernel_numpy(
                     hist_P[n_sample] = Pw
                     hist_dy[n_sample] = dyw
                     hist_body[n_sample] = A[:, body_y_dof] + ag1
+                    hist_stop[n_sample] = (U @ stop_g.T).ravel()
                 n_sample += 1
             if stats[S_EXCEEDED] > 0 and stop_on_exceed:
                 stats[S_STOPPED] = 1.0

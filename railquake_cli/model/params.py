@@ -107,8 +107,8 @@ class TrainParams:
     gravity_stiffness: bool = True
     # Secondary lateral bump stops (DESIGN §2.1), one per bogie, between bogie and car body at
     # the secondary-suspension plane: free play ±clearance, then a linear spring. None = no
-    # bump stop (the reference study has none; default). Not yet evaluated by the integrator:
-    # a non-null clearance is refused (docs/model-vehicle.md, "Secondary lateral bump stops").
+    # bump stop (the reference study has none; default; no sourced CRH2 values). Evaluated by
+    # the integrator's kernels (docs/model-vehicle.md, "Secondary lateral bump stops").
     lateral_bumpstop_clearance_m: float | None = None
     lateral_bumpstop_stiffness_Npm: float = 1.0e6  # per bogie, beyond the clearance (see docs)
 
@@ -134,12 +134,6 @@ class TrainParams:
         gap = self.lateral_bumpstop_clearance_m
         if gap is not None:
             _positive("train", lateral_bumpstop_clearance_m=gap)
-            raise ParameterError(
-                f"train.lateral_bumpstop_clearance_m = {gap!r}: secondary lateral bump stops are "
-                "not yet evaluated by the integrator (a nonlinear spring the kernel does not "
-                "have); use null (no bump stop, the reference study's model). See "
-                "docs/model-vehicle.md, 'Secondary lateral bump stops'"
-            )
         if self.car_spacing_m < 2 * (self.d2_m + self.d1_m):
             raise ParameterError(
                 f"train.car_spacing_m = {self.car_spacing_m}: must be at least the car's axle span "

@@ -166,6 +166,20 @@ def _irregularity_cached(track, length_m: float):
     return sample_irregularity(track, length_m)
 
 
+def _bumpstop_arguments(car, train) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The kernel's bump-stop arguments: the secondary lateral deflection rows (one per bogie,
+    :func:`~railquake_cli.model.vehicle.secondary_lateral_vectors`) and [clearance, stiffness];
+    clearance +inf when ``train.lateral_bumpstop_clearance_m`` is None (no stop: the kernel
+    evaluates no force; the deflections are still recorded in the histories)."""
+    from railquake_cli.model.vehicle import secondary_lateral_vectors
+
+    gap = train.lateral_bumpstop_clearance_m
+    par = np.array(
+        [math.inf if gap is None else float(gap), float(train.lateral_bumpstop_stiffness_Npm)]
+    )
+    return secondary_lateral_vectors(car), par
+
+
 def _check_positive(name: str, value: float) -> None:
     if not (isinstance(value, (int, float, np.floating)) and math.isfinite(value) and value > 0):
         raise ParameterError(f"{name} = {value!r}: must be a finite number > 0")
@@ -183,8 +197,13 @@ class PreparedCase:
         period_s: float,
         window_s: tuple[float, float] | None = None,
         tail_s: float = DEFAULT_TAIL_S,
+        entry_offset_m: float = 0.0,
     ) -> None:
         params.validate()
+        if not (math.isfinite(entry_offset_m) and entry_offset_m >= 0):
+            raise ParameterError(
+                f"entry_offset_m = {entry_offset_m!r}: must be a finite number >= 0"
+            )
         _check_positive("speed_kmh", speed_kmh)
         _check_positive("period_s", period_s)
         _check_positive("record dt_s", record_dt_s)
@@ -261,14 +280,14 @@ class PreparedCase:
         self.static = static
         travel = self.speed_mps * self.n_steps * self.dt_s
         p_b = params.bridge
-        n_needed = spans_needed(p_b, train.train_length_m + travel)
+        n_needed = spans_needed(p_b, train.train_length_m + travel + entry_offset_m)
         n_spans = p_b.n_spans if p_b.n_spans is not None else n_needed
         if n_spans < n_needed:
             raise ParameterError(
                 f"bridge.n_spans = {n_spans}: the train and the analysed window need {n_needed} spans"
             )
         self.bridge = _bridge_cached(p_b, self.period_s, n_spans)
-        x_tail0 = p_b.end_spans * p_b.span_m
+        x_tail0 = p_b.end_spans * p_b.span_m + entry_offset_m
         ws_x = np.ascontiguousarray(car.wheelset_x_m, dtype=np.float64)
         n_cars = train.cars
         car_x = x_tail0 - ws_x.min() + (n_cars - 1 - np.arange(n_cars)) * train.car_spacing_m
@@ -286,6 +305,7 @@ class PreparedCase:
         self._lat_mass = lat_mass
         self._Fgrav = np.ascontiguousarray(car.gravity_N, dtype=np.float64)
         self._body_y = list(car.dof_names).index("body.y")
+        self._stop_g, self._stop_par = _bumpstop_arguments(car, train)
         cp = contact_vector(train, params.contact, kc)
         self._cp = cp
         # track
@@ -448,10 +468,12 @@ class PreparedCase:
             hp = np.zeros((ns, 2 * n_ws))
             hdy = np.zeros((ns, n_ws))
             hbody = np.zeros((ns, self.params.train.cars))
+            hstop = np.zeros((ns, self.params.train.cars * self._stop_g.shape[0]))
         else:
             hq = hp = np.zeros((1, 2 * n_ws))
             hdy = np.zeros((1, n_ws))
             hbody = np.zeros((1, self.params.train.cars))
+            hstop = np.zeros((1, self.params.train.cars * self._stop_g.shape[0]))
         kernel = (
             integrator.run_kernel_numba if sol.kernel == "numba" else integrator.run_kernel_numpy
         )
@@ -470,6 +492,7 @@ class PreparedCase:
             self.sample_every, ag, vg, dg,
             self._Mdiag, self._C, self._khat_inv, self._ws_dofs, self._lat_mass, self._Fgrav,
             self._car_x0, self._ws_x, self.speed_mps, U0, V0, self._body_y, self._cp,
+            self._stop_g, self._stop_par,
             b.n_spans, self._bgeo, b.omega_rps, b.zeta, b.gamma, self._lat_phi,
             b.n_lat_modes, b.n_lat_local, b.vert_offset, b.n_vert, b.vert_scale, b.tors_offset,
             b.n_tors, b.tors_scale, self._obs, np.ascontiguousarray(hand[0]),
@@ -478,7 +501,7 @@ class PreparedCase:
             sol.tolerance_N,
             sol.max_iterations, sol.divergence_m,
             self._n_c - self._n_lo, track_from, sums[0], sums[1], sums[2], sums[3], state_end,
-            ns, bool(histories), hq, hp, hdy, hbody,
+            ns, bool(histories), hq, hp, hdy, hbody, hstop,
         )  # fmt: skip
         wall = time.perf_counter() - t_start
         if stats[integrator.S_DIVERGED] > 0:
@@ -506,6 +529,7 @@ class PreparedCase:
                 "P_N": hp[:n_done],
                 "wheel_rail_dy_m": hdy[:n_done],
                 "body_lateral_accel_mps2": hbody[:n_done],
+                "secondary_lateral_deflection_m": hstop[:n_done],
                 "ground_accel_mps2": ag[self.preroll_steps :: self.sample_every][:n_done],
             }
         max_qp = float(stats[integrator.S_MAX_QP])
@@ -539,9 +563,14 @@ def prepare_case(
     period_s: float,
     window_s: tuple[float, float] | None = None,
     tail_s: float = DEFAULT_TAIL_S,
+    entry_offset_m: float = 0.0,
 ) -> PreparedCase:
-    """Set up one case (record, speed, T1, window, tail); see :class:`PreparedCase`."""
-    return PreparedCase(params, record_accel_g, record_dt_s, speed_kmh, period_s, window_s, tail_s)
+    """Set up one case (record, speed, T1, window, tail); see :class:`PreparedCase`.
+    ``entry_offset_m`` moves the train's starting position forward along the bridge [m] (the
+    entry phase of a realization)."""
+    return PreparedCase(
+        params, record_accel_g, record_dt_s, speed_kmh, period_s, window_s, tail_s, entry_offset_m
+    )
 
 
 def bridge_alone_response(

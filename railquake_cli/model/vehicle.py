@@ -490,6 +490,33 @@ def build_car(train: TrainParams) -> CarModel:
     )
 
 
+def secondary_lateral_vectors(car: CarModel) -> NDArray[np.float64]:
+    """Rows g_b (one per bogie, front first) of the secondary lateral deflection δ_b = g_b·q:
+    the car body's lateral displacement at the bogie's secondary-suspension point (±d2, ·, −h1)
+    minus the bogie's at (0, ·, +h2) [m] (positive: the car body to the left of the bogie).
+
+    The same point-displacement vector the assembler uses for the secondary lateral springs
+    (``secondary.bogie<b>.L.y``; a lateral displacement does not depend on the point's y, so the
+    left spring's vector is the centre line's). The bump stops of
+    ``train.lateral_bumpstop_clearance_m`` act on δ_b (docs/model-vehicle.md)."""
+    asm = car.assembly
+    rows = []
+    for b in (0, 1):
+        (el,) = (e for e in asm.elements if e.name == f"secondary.bogie{b}.L.y")
+        rows.append(asm.element_vector(el))
+    return np.ascontiguousarray(np.vstack(rows), dtype=np.float64)
+
+
+def bumpstop_force_N(deflection_m, clearance_m: float | None, stiffness_Npm: float):
+    """Force of a secondary lateral bump stop at the deflection δ [m], in the sign of δ [N]:
+    0 within ±clearance, k·(|δ| − clearance)·sign(δ) beyond (None: no stop, 0). It acts as
+    −F on the car body and +F on the bogie (generalised forces −F·g_b)."""
+    d = np.asarray(deflection_m, dtype=float)
+    if clearance_m is None:
+        return np.zeros_like(d)
+    return stiffness_Npm * np.maximum(np.abs(d) - clearance_m, 0.0) * np.sign(d)
+
+
 @dataclass(frozen=True)
 class Formation:
     """n identical, mutually uncoupled cars.

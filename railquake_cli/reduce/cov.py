@@ -187,3 +187,34 @@ def cov_table(
         n_values=n,
         counts=case_counts(state),
     )
+
+
+def within_record_cov(
+    realization_values: NDArray[np.float64], realization_state: NDArray[np.integer]
+) -> NDArray[np.float64]:
+    """The mean over records of each record's COV over its realizations (ddof 1).
+
+    Parameters
+    ----------
+    realization_values
+        (n_rec, n_v, n_T, K, n_meas) limit-state values of every realization.
+    realization_state
+        (n_rec, n_v, n_T, K) their states; only realizations that ended in a limit take part.
+
+    Returns
+    -------
+    (n_v, n_T, n_meas) array; NaN where no record has two realizations with a limit.
+    """
+    x = np.asarray(realization_values, dtype=np.float64)
+    done = np.asarray(realization_state) == CASE_DONE
+    x = np.where(done[..., None] & np.isfinite(x), x, np.nan)
+    n = np.sum(np.isfinite(x), axis=3)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = np.nansum(x, axis=3) / n
+        var = np.nansum((x - mean[:, :, :, None, :]) ** 2, axis=3) / (n - 1)
+        cov = np.where((n > 1) & (mean > 0), np.sqrt(var) / mean, np.nan)
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return np.nanmean(cov, axis=0)

@@ -259,6 +259,10 @@ class GridRange(_Strict):
         return [round(self.from_ + i * self.step, 10) for i in range(int(round(n)) + 1)]
 
 
+def _default_vary() -> list[Literal["irregularity", "entry_phase"]]:
+    return ["irregularity"]
+
+
 class SearchConfig(_Strict):
     """The per-case limit search on the record's PGA."""
 
@@ -270,6 +274,11 @@ class SearchConfig(_Strict):
     max_extensions: int = Field(default=2, ge=1, le=10)
     check_zero: bool = True
     relative_tolerance: float | None = Field(default=None, gt=0, lt=1)
+    realizations: int = Field(default=1, ge=1, le=64)
+    vary: list[Literal["irregularity", "entry_phase"]] = Field(
+        default_factory=_default_vary, min_length=1
+    )
+    realization_quantile: float = Field(default=0.5, ge=0, le=1)
 
     @model_validator(mode="after")
     def _relative_with_bisection(self) -> SearchConfig:

@@ -11,6 +11,7 @@ content does not depend on completion order) and flushes it.
 
 from __future__ import annotations
 
+import dataclasses
 import datetime as _dt
 import math
 import time
@@ -175,35 +176,133 @@ class CaseTask:
     conditioning: Conditioning
     stop_on_exceed: bool
     tail_s: float = 8.0
+    realizations: int = 1
+    vary: tuple[str, ...] = ("irregularity",)
+    realization_quantile: float = 0.5
 
     @property
     def label(self) -> str:
         return f"{self.record_id} {self.speed_kmh:g} km/h T1 {self.period_s:g} s"
 
-    def prepare(self) -> Any:
-        """The case's :class:`~railquake_cli.model.run.PreparedCase`."""
+    def prepare(self, k: int = 0) -> Any:
+        """The case's :class:`~railquake_cli.model.run.PreparedCase` for realization ``k``
+        (:func:`realization_setup`)."""
         from railquake_cli.model.run import prepare_case
 
+        params, offset = realization_setup(self.params, k, self.realizations, self.vary)
         return prepare_case(
-            self.params,
+            params,
             self.accel_g,
             self.dt_s,
             self.speed_kmh,
             self.period_s,
             self.window_s,
             self.tail_s,
+            entry_offset_m=offset,
         )
 
 
+def realization_seed(seed: int, k: int) -> int:
+    """The track-irregularity seed of realization ``k``: the study's own seed for k = 0 (so a
+    study with one realization is the single-sample study), otherwise the first 32-bit word of
+    ``numpy.random.SeedSequence([seed, k])`` (reproducible, and independent streams)."""
+    if k == 0:
+        return int(seed)
+    return int(np.random.SeedSequence([int(seed), int(k)]).generate_state(1, dtype=np.uint32)[0])
+
+
+def realization_setup(params: Any, k: int, n: int, vary: tuple[str, ...]) -> tuple[Any, float]:
+    """(model parameters, train entry offset [m]) of realization k of n: the irregularity seed
+    from :func:`realization_seed` when ``irregularity`` is varied, the train's starting position
+    moved by k/n of a span when ``entry_phase`` is varied (k = 0: the study's own set-up)."""
+    import dataclasses
+
+    if k == 0:
+        return params, 0.0
+    if "irregularity" in vary:
+        track = params.track.with_overrides({"seed": realization_seed(params.track.seed, k)})
+        params = dataclasses.replace(params, track=track)
+    offset = (k / n) * params.bridge.span_m if "entry_phase" in vary else 0.0
+    return params, float(offset)
+
+
+def _realization_order(results: list[CaseResult]) -> list[int]:
+    """Realizations ordered by limit (a case unsafe at zero counts as 0, a censored one as its
+    bound)."""
+
+    def key(r: int) -> float:
+        res = results[r]
+        if res.state == CASE_UNSAFE_AT_ZERO:
+            return 0.0
+        return float(res.limit_pga_g)
+
+    return sorted(range(len(results)), key=lambda r: (key(r), r))
+
+
 def run_case(task: CaseTask) -> tuple[tuple[int, int, int], CaseResult]:
-    """Run one case's limit search; never raises (a failure is a failed CaseResult)."""
+    """Run one case's limit search (for each realization); never raises (a failure is a failed
+    CaseResult).
+
+    With K realizations the case's limit state is the realization at the
+    ``realization_quantile`` of their limits (numpy's "lower" rule: position ⌊q·(K−1)⌋ of the
+    sorted limits, so K = 3, q = 0.5 is the median one, and K = 2 the lower one): an actual run,
+    whose limit, measures and track record belong together. Every realization's limit, state,
+    measures and evaluation count are kept. Any failed realization fails the case."""
+    if task.realizations <= 1:
+        return task.index, _run_one(task, 0)
+    t0 = time.perf_counter()
+    results = [_run_one(task, k) for k in range(task.realizations)]
+    failed = [k for k, r in enumerate(results) if r.state == CASE_FAILED]
+    names = list(results[0].measures) if results[0].measures else []
+    for r in results:
+        if r.measures:
+            names = list(r.measures)
+            break
+    meas = np.full((task.realizations, len(names)), np.nan)
+    for k, r in enumerate(results):
+        for q, m in enumerate(names):
+            if m in r.measures:
+                meas[k, q] = float(r.measures[m])
+    extra: dict[str, Any] = dict(
+        realization_limit_pga_g=np.array([r.limit_pga_g for r in results], dtype=np.float64),
+        realization_state=np.array([r.state for r in results], dtype=np.int8),
+        realization_n_evaluations=np.array([r.n_evaluations for r in results], dtype=np.int16),
+        realization_measures=meas,
+        realization_measure_names=tuple(names),
+    )
+    wall = time.perf_counter() - t0
+    if failed:
+        k = failed[0]
+        return task.index, dataclasses.replace(
+            results[k],
+            wall_s=wall,
+            message=f"realization {k} of {task.realizations}: {results[k].message}",
+            realization_chosen=k,
+            **extra,
+        )
+    order = _realization_order(results)
+    pos = int(math.floor(task.realization_quantile * (task.realizations - 1) + 1e-12))
+    chosen = order[pos]
+    base = results[chosen]
+    note = f"realization {chosen} of {task.realizations} (quantile {task.realization_quantile:g})"
+    return task.index, dataclasses.replace(
+        base,
+        wall_s=wall,
+        message="; ".join(x for x in (note, base.message) if x),
+        realization_chosen=chosen,
+        **extra,
+    )
+
+
+def _run_one(task: CaseTask, k: int) -> CaseResult:
+    """One realization's limit search of a case (the body of :func:`run_case`)."""
     t0 = time.perf_counter()
     history: Any = None
     notes: list[str] = []
     try:
         from railquake_cli.measures import intensity_measures
 
-        case = task.prepare()
+        case = task.prepare(k)
         nonconverged = [0, 0]
 
         def evaluate(pga_g: float) -> tuple[bool, float, Any]:
@@ -233,7 +332,7 @@ def run_case(task: CaseTask) -> tuple[tuple[int, int, int], CaseResult]:
         if outcome.status == "unsafe_at_zero":
             zero = [e for e in outcome.history if e.pga_g == 0.0]
             qp0 = zero[-1].max_qp if zero else math.nan
-            return task.index, CaseResult(
+            return CaseResult(
                 state=CASE_UNSAFE_AT_ZERO,
                 history=history,
                 n_evaluations=outcome.n_evaluations,
@@ -263,7 +362,7 @@ def run_case(task: CaseTask) -> tuple[tuple[int, int, int], CaseResult]:
         state = CASE_CENSORED if outcome.status == "censored" else CASE_DONE
         if state == CASE_CENSORED:
             notes.insert(0, f"safe at the search bound {outcome.limit_pga_g:g} g")
-        return task.index, CaseResult(
+        return CaseResult(
             state=state,
             limit_pga_g=outcome.limit_pga_g,
             max_qp_at_limit=outcome.max_qp_at_limit,
@@ -281,7 +380,7 @@ def run_case(task: CaseTask) -> tuple[tuple[int, int, int], CaseResult]:
         text = str(exc).splitlines()[0] if str(exc) else ""
         where = traceback.extract_tb(exc.__traceback__)[-1] if exc.__traceback__ else None
         at = f" [{Path(where.filename).name}:{where.lineno}]" if where is not None else ""
-        return task.index, CaseResult(
+        return CaseResult(
             state=CASE_FAILED,
             history=history if history is not None else np.zeros((0, 3)),
             n_evaluations=0 if history is None else int(history.shape[0]),
@@ -476,6 +575,9 @@ def build_tasks(study: Study, records: list[Any]) -> dict[tuple[int, int, int], 
                     conditioning=cond,
                     stop_on_exceed=stop_on_exceed,
                     tail_s=tail,
+                    realizations=study.config.search.realizations,
+                    vary=tuple(study.config.search.vary),
+                    realization_quantile=study.config.search.realization_quantile,
                 )
     return tasks
 
@@ -646,6 +748,7 @@ def _open_writer(
         command_line=options.command_line,
         workers=workers,
         backend=backend,
+        realizations=study.config.search.realizations,
     )
 
 

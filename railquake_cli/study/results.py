@@ -121,6 +121,17 @@ class CaseResult:
     history: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 3)))
     track_velocity_mps: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
     track_displacement_m: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    # realizations (K > 1 only; empty otherwise): every realization's limit, state, evaluation
+    # count and measures (in realization_measure_names order), and the one whose limit state
+    # this case's fields hold
+    realization_limit_pga_g: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    realization_state: NDArray[np.int8] = field(default_factory=lambda: np.zeros(0, np.int8))
+    realization_n_evaluations: NDArray[np.int16] = field(
+        default_factory=lambda: np.zeros(0, np.int16)
+    )
+    realization_measures: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 0)))
+    realization_measure_names: tuple[str, ...] = ()
+    realization_chosen: int = 0
     n_evaluations: int = 0
     wall_s: float = 0.0
     message: str = ""
@@ -197,6 +208,15 @@ class StudyResults:
     created_at: str
     sessions: tuple[Session, ...]
     format_version: int
+    realizations: int = 1
+    """Irregularity / entry-phase realizations per case (K); the arrays below exist when K > 1."""
+    realization_limit_pga_g: NDArray[np.float64] | None = None
+    """(n_rec, n_v, n_T, K) every realization's limit [g]."""
+    realization_state: NDArray[np.int8] | None = None
+    realization_measures: NDArray[np.float64] | None = None
+    """(n_rec, n_v, n_T, K, n_meas) every realization's limit-state measures."""
+    realization_chosen: NDArray[np.int8] | None = None
+    """The realization whose limit state the case's fields hold (-1: not finished)."""
 
     @property
     def record_ids(self) -> list[str]:
@@ -606,6 +626,27 @@ def _read(path: Path, f: Any) -> StudyResults:
         created_at=_text(f.attrs.get("created_at", "")),
         sessions=sessions,
         format_version=version,
+        realizations=int(f.attrs.get("realizations", 1)),
+        realization_limit_pga_g=(
+            np.asarray(cases["realization_limit_pga_g"][...], dtype=np.float64)
+            if "realization_limit_pga_g" in cases
+            else None
+        ),
+        realization_state=(
+            np.asarray(cases["realization_state"][...], dtype=np.int8)
+            if "realization_state" in cases
+            else None
+        ),
+        realization_measures=(
+            np.asarray(cases["realization_measures"][...], dtype=np.float64)
+            if "realization_measures" in cases
+            else None
+        ),
+        realization_chosen=(
+            np.asarray(cases["realization_chosen"][...], dtype=np.int8)
+            if "realization_chosen" in cases
+            else None
+        ),
     )
 
 
@@ -669,6 +710,7 @@ class ResultsWriter:
         command_line: str | None = None,
         workers: int = 1,
         backend: str = "loky",
+        realizations: int = 1,
     ) -> ResultsWriter:
         """Create a new results file at ``path`` (replacing one there) with every dataset.
 
@@ -728,6 +770,7 @@ class ResultsWriter:
                 list(measure_names),
                 [measure_units[m] for m in measure_names],
                 max_evaluations,
+                realizations,
             )
         _fsync_path(tmp)
         os.replace(tmp, path)
@@ -846,6 +889,22 @@ class ResultsWriter:
             if arr.size:
                 ta[i, j, k, : arr.size] = arr
         c["track_npts"][i, j, k] = accel.size
+        if "realization_limit_pga_g" in c and np.asarray(result.realization_limit_pga_g).size:
+            n_real = int(c["realization_limit_pga_g"].shape[3])
+            if np.asarray(result.realization_limit_pga_g).size != n_real:
+                raise ValueError(
+                    f"write_case: {np.asarray(result.realization_limit_pga_g).size} "
+                    f"realizations, the file holds {n_real}"
+                )
+            c["realization_limit_pga_g"][i, j, k, :] = result.realization_limit_pga_g
+            c["realization_state"][i, j, k, :] = result.realization_state
+            c["realization_n_evaluations"][i, j, k, :] = result.realization_n_evaluations
+            rm = np.full((n_real, self._n_meas), np.nan)
+            for q, name in enumerate(result.realization_measure_names):
+                if name in self._measure_names:
+                    rm[:, self._measure_names.index(name)] = result.realization_measures[:, q]
+            c["realization_measures"][i, j, k, :, :] = rm
+            c["realization_chosen"][i, j, k] = result.realization_chosen
         c["track_dt_s"][i, j, k] = result.track_dt_s
         # the other datasets must reach the file before the state says the case is finished
         self._f.flush()
@@ -924,8 +983,10 @@ def _create_layout(
     measure_names: list[str],
     measure_units: list[str],
     max_evaluations: int,
+    realizations: int = 1,
 ) -> None:
-    """Create the axes, records, cases and provenance groups (every dataset, empty)."""
+    """Create the axes, records, cases and provenance groups (every dataset, empty); with
+    ``realizations`` > 1 also the per-realization datasets."""
     import h5py
 
     record_ids = [_text(v) for v in columns["id"]]
@@ -1023,6 +1084,18 @@ def _create_layout(
             "first sample plus the free-vibration tail; the first track_npts samples of each "
             "case are valid, at track_dt_s"
         )
+    f.attrs["realizations"] = int(realizations)
+    if realizations > 1:
+        kk = (int(realizations),)
+        make("realization_limit_pga_g", np.float64, np.nan, "g", extra=kk)
+        rs = make("realization_state", np.int8, CASE_PENDING, None, extra=kk)
+        rs.attrs["legend"] = ", ".join(f"{k} {v}" for k, v in STATE_NAMES.items())
+        make("realization_n_evaluations", np.int16, 0, "1", extra=kk)
+        rm = make(
+            "realization_measures", np.float64, np.nan, None, extra=kk + (len(measure_names),)
+        )
+        rm.attrs["units"] = unit_array
+        make("realization_chosen", np.int8, -1, None)
     prov = f.create_group("provenance")
     prov.create_dataset(
         "sessions", shape=(0,), maxshape=(None,), dtype=_SESSION_DTYPE, chunks=(16,)
@@ -1040,6 +1113,13 @@ _CASE_DATASETS = (
     "track_npts",
     "track_dt_s",
     "state",
+)
+_REALIZATION_DATASETS = (
+    "realization_limit_pga_g",
+    "realization_state",
+    "realization_n_evaluations",
+    "realization_measures",
+    "realization_chosen",
 )
 
 
@@ -1111,6 +1191,7 @@ def _rebuild_into(path: Path, tmp: Path) -> None:
                     [_text(m) for m in axes["measure"][:]],
                     [_text(u) for u in axes["measure"].attrs["units"]],
                     int(scases["history"].shape[3]),
+                    int(src.attrs.get("realizations", 1)),
                 )
                 dcases = dst["cases"]
                 state = scases["state"][...]
@@ -1123,7 +1204,10 @@ def _rebuild_into(path: Path, tmp: Path) -> None:
                     if not finished[i].any():
                         continue
                     mask = finished[i]
-                    for name in _CASE_DATASETS:
+                    names = _CASE_DATASETS[:-1] + tuple(
+                        n for n in _REALIZATION_DATASETS if n in scases
+                    )
+                    for name in names + ("state",):
                         block = scases[name][i]
                         if name != "state":
                             fill = dcases[name][i]

@@ -5,7 +5,8 @@ Layout: root attributes hold the summary (``max_qp``, ``criterion_exceeded``, ``
 datasets ``track_accel_mps2`` (attr ``dt_s``) and, under ``histories/``, ``time_s``, ``Q_N`` and
 ``P_N`` (samples × wheels, wheel order car-major, wheelset, then L/R, names in attr ``wheels``),
 ``wheel_rail_dy_m`` (samples × wheelsets), ``body_lateral_accel_mps2`` (samples × cars, absolute),
-``ground_accel_mps2``.
+``secondary_lateral_deflection_m`` (samples × bogies, car-major: car body minus bogie at the
+secondary suspension), ``ground_accel_mps2``.
 """
 
 from __future__ import annotations

@@ -163,3 +163,15 @@ def test_kill_9_mid_k3_study_then_resume(k3_run):
     a, b = read_results(three_path), read_results(out)
     for name in PER_REALIZATION:
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+
+
+def test_the_limit_mode_is_recorded_and_reported(k3_run):
+    """How the criterion fired just above each limit (issue 9 item 7) is stored per case and
+    `rq status` shows the mix."""
+    _, three_path, _ = k3_run
+    res = read_results(three_path)
+    assert res.limit_mode is not None
+    allowed = {"wheel_lift", "flange_climb", "lateral_force", "unloading", "wheelset_force"}
+    assert set(res.limit_mode[res.state == CASE_DONE].ravel()) <= allowed
+    st = json.loads(CliRunner().invoke(cli, ["status", str(three_path), "--json"]).stdout)
+    assert sum(st["limit_modes"].values()) == st["cases_done"]

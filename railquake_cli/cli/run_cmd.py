@@ -344,6 +344,7 @@ def status_data(path: str | Path) -> dict[str, Any]:
         "config_sha256": res.config_sha256,
         "version": res.rq_version,
         "realizations": res.realizations,
+        "limit_modes": _limit_modes(res),
         "reader_version": __version__,
         "created_at": res.created_at,
         "sessions": len(res.sessions),
@@ -369,6 +370,17 @@ Example:
   rq status out/example.h5
   rq status out/example.h5 --json
 """
+
+
+def _limit_modes(res: Any) -> dict[str, int]:
+    """How the criterion fired just above the limits of the finished cases: {mode: count}."""
+    import numpy as np
+
+    if res.limit_mode is None:
+        return {}
+    done = res.state == CASE_DONE
+    modes, counts = np.unique(res.limit_mode[done], return_counts=True)
+    return {str(m) or "unknown": int(n) for m, n in zip(modes, counts, strict=True)}
 
 
 @click.command("status", epilog=_STATUS_EPILOG)
@@ -399,6 +411,10 @@ def status_command(results: str, as_json: bool) -> None:
             else "-",
         ],
         ["config sha256", data["config_sha256"][:16] + "…"],
+        [
+            "limit modes",
+            ", ".join(f"{m} {n}" for m, n in data["limit_modes"].items()) or "-",
+        ],
         ["written by rq", data["version"]],
     ]
     print_table(["", ""], rows, title=str(results))

@@ -35,6 +35,7 @@ from numpy.typing import NDArray
 
 from railquake_cli.model.contact import (
     CP_B0,
+    CP_GAP,
     CP_LIFT,
     CP_P0,
     QP_LIFTED,
@@ -44,7 +45,10 @@ from railquake_cli.model.contact import (
 
 S_MAX_QP, S_STEP_MAX, S_WHEEL_MAX, S_MAX_UNL, S_MAX_H = 0, 1, 2, 3, 4
 S_STEPS, S_NONCONV, S_STOPPED, S_EXCEEDED, S_DIVERGED, S_MAX_ITER, S_SAMPLES = 5, 6, 7, 8, 9, 10, 11
-N_STATS = 12
+S_EXC_KIND, S_EXC_STEP, S_EXC_WHEEL, S_EXC_LIFTED, S_EXC_FLANGE = 12, 13, 14, 15, 16
+"""The first exceedance: what fired (1 Q/P, 2 ΔP/P0, 3 H), when (step), on which wheel, and
+whether that wheel had lifted / its wheelset was in flange contact (1.0 or 0.0)."""
+N_STATS = 17
 
 
 @numba.njit(cache=True)
@@ -483,8 +487,11 @@ def run_kernel_numba(
         if obs[k] != 0.0:
             obs_nz[n_obs_nz] = k
             n_obs_nz += 1
-    stats = np.zeros(12)
+    stats = np.zeros(N_STATS)
     stats[0] = -1e300
+    qp_now = np.zeros(2 * n_ws)
+    unl_now = np.zeros(2 * n_ws)
+    gap = cp[CP_GAP]
     exceed_run = 0
     # moving average of Q/P per wheel over the last qp_avg_steps steps of the window (ring buffer)
     n_avg = max(qp_avg_steps, 1)
@@ -863,11 +870,13 @@ def run_kernel_numba(
                         qp_sum[wi] += qp - qp_buf[wi, pos_avg]
                         qp_buf[wi, pos_avg] = qp
                         qp = qp_sum[wi] / n_in_avg
+                    qp_now[wi] = qp
                     if qp > stats[0]:
                         stats[0] = qp
                         stats[1] = s1
                         stats[2] = wi
                     unl = (P0 - P) / P0
+                    unl_now[wi] = unl
                     if unl > stats[3]:
                         stats[3] = unl
                     if qp > qp_lim or unl > unl_lim:
@@ -878,6 +887,31 @@ def run_kernel_numba(
             else:
                 exceed_run = 0
             if exceed_now and exceed_run >= min_dur_steps:
+                if stats[8] == 0.0:
+                    kind = 3
+                    w_e = 0
+                    best = -1e300
+                    for wi in range(2 * n_ws):
+                        if qp_now[wi] > qp_lim and qp_now[wi] > best:
+                            best = qp_now[wi]
+                            w_e = wi
+                            kind = 1
+                    if kind == 3:
+                        for wi in range(2 * n_ws):
+                            if unl_now[wi] > unl_lim and unl_now[wi] > best:
+                                best = unl_now[wi]
+                                w_e = wi
+                                kind = 2
+                    if kind == 3:
+                        for g in range(n_ws):
+                            if abs(Hw[g]) > best:
+                                best = abs(Hw[g])
+                                w_e = 2 * g
+                    stats[S_EXC_KIND] = kind
+                    stats[S_EXC_STEP] = s1
+                    stats[S_EXC_WHEEL] = w_e
+                    stats[S_EXC_LIFTED] = 1.0 if Pw[w_e] < lift else 0.0
+                    stats[S_EXC_FLANGE] = 1.0 if abs(dyw[w_e // 2]) > gap else 0.0
                 stats[8] = 1.0
             if (s1 - preroll_steps) % sample_every == 0:
                 if n_sample < n_hist:
@@ -1123,6 +1157,18 @@ def run_kernel_numpy(
             exceed_now = exceed_now or bool(np.any(qp > qp_lim)) or bool(np.any(unl > unl_lim))
             exceed_run = exceed_run + 1 if exceed_now else 0
             if exceed_now and exceed_run >= min_dur_steps:
+                if stats[S_EXCEEDED] == 0.0:
+                    if np.any(qp > qp_lim):
+                        kind, w_e = 1, int(np.argmax(np.where(qp > qp_lim, qp, -np.inf)))
+                    elif np.any(unl > unl_lim):
+                        kind, w_e = 2, int(np.argmax(np.where(unl > unl_lim, unl, -np.inf)))
+                    else:
+                        kind, w_e = 3, 2 * int(np.argmax(np.abs(Hw)))
+                    stats[S_EXC_KIND] = kind
+                    stats[S_EXC_STEP] = s1
+                    stats[S_EXC_WHEEL] = w_e
+                    stats[S_EXC_LIFTED] = 1.0 if Pw[w_e] < lift else 0.0
+                    stats[S_EXC_FLANGE] = 1.0 if abs(dyw[w_e // 2]) > cp[CP_GAP] else 0.0
                 stats[S_EXCEEDED] = 1.0
             if (s1 - preroll_steps) % sample_every == 0 and n_sample < n_hist:
                 if hist_on:

@@ -34,6 +34,7 @@ import functools
 import math
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -124,6 +125,11 @@ class RunResult:
     track_sums: NDArray[np.float64] | None = field(default=None, repr=False)
     bridge_state_end: NDArray[np.float64] | None = field(default=None, repr=False)
     completed: bool = True
+    exceedance: dict[str, Any] | None = None
+    """The first exceedance of the criterion (None when safe): ``mode`` (``wheel_lift``,
+    ``flange_climb``, ``lateral_force`` for Q/P — the wheel had lifted / its wheelset was in
+    flange contact / tread forces only —, ``unloading`` for ΔP/P0, ``wheelset_force`` for H),
+    ``wheel`` (``car3/ws2/L``) and ``time_s`` (record time)."""
 
     @property
     def track_accel_peak_g(self) -> float:
@@ -533,6 +539,27 @@ class PreparedCase:
                 "ground_accel_mps2": ag[self.preroll_steps :: self.sample_every][:n_done],
             }
         max_qp = float(stats[integrator.S_MAX_QP])
+        exceedance = None
+        if stats[integrator.S_EXCEEDED] > 0:
+            kind = int(stats[integrator.S_EXC_KIND])
+            if kind == 1:
+                mode = (
+                    "wheel_lift"
+                    if stats[integrator.S_EXC_LIFTED] > 0
+                    else "flange_climb"
+                    if stats[integrator.S_EXC_FLANGE] > 0
+                    else "lateral_force"
+                )
+            else:
+                mode = "unloading" if kind == 2 else "wheelset_force"
+            exceedance = {
+                "mode": mode,
+                "wheel": wheel_name(int(stats[integrator.S_EXC_WHEEL]), self._ws_x.size),
+                "time_s": float(
+                    self.window_s[0]
+                    + (stats[integrator.S_EXC_STEP] - self.preroll_steps) * self.dt_s
+                ),
+            }
         return RunResult(
             max_qp=max_qp if max_qp > -1e299 else 0.0,
             criterion_exceeded=bool(stats[integrator.S_EXCEEDED] > 0),
@@ -552,6 +579,7 @@ class PreparedCase:
             track_sums=sums,
             bridge_state_end=state_end,
             completed=completed,
+            exceedance=exceedance,
         )
 
 

@@ -316,13 +316,20 @@ def _run_one(task: CaseTask, k: int) -> CaseResult:
                 run = case.run(pga_g, stop_on_exceed=True)
                 if not run.criterion_exceeded:
                     raise
+                exceedances[float(pga_g)] = run.exceedance
                 return True, math.inf, run
             if run.nonconverged_steps:
                 nonconverged[0] += run.nonconverged_steps
                 nonconverged[1] += 1
+            if run.criterion_exceeded:
+                exceedances[float(pga_g)] = run.exceedance
             return run.criterion_exceeded, run.max_qp, run
 
+        exceedances: dict[float, Any] = {}
         outcome = find_limit(evaluate, task.settings)
+        # the limit's mode: how the criterion fired in the smallest unsafe run (the bracket's
+        # upper end)
+        mode = exceedances.get(float(outcome.bracket_g[1])) or {}
         history = outcome.history_array()
         if nonconverged[0]:
             notes.append(
@@ -375,6 +382,9 @@ def _run_one(task: CaseTask, k: int) -> CaseResult:
             n_evaluations=outcome.n_evaluations,
             wall_s=time.perf_counter() - t0,
             message="; ".join(notes),
+            limit_mode=str(mode.get("mode", "")),
+            limit_mode_wheel=str(mode.get("wheel", "")),
+            limit_mode_time_s=float(mode.get("time_s", math.nan)),
         )
     except Exception as exc:  # recorded, the study goes on
         text = str(exc).splitlines()[0] if str(exc) else ""

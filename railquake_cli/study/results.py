@@ -132,6 +132,11 @@ class CaseResult:
     realization_measures: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 0)))
     realization_measure_names: tuple[str, ...] = ()
     realization_chosen: int = 0
+    # how the criterion fired just above the limit (the smallest unsafe run): "wheel_lift",
+    # "flange_climb", "lateral_force", "unloading" or "wheelset_force"; the wheel; record time [s]
+    limit_mode: str = ""
+    limit_mode_wheel: str = ""
+    limit_mode_time_s: float = float("nan")
     n_evaluations: int = 0
     wall_s: float = 0.0
     message: str = ""
@@ -217,6 +222,8 @@ class StudyResults:
     """(n_rec, n_v, n_T, K, n_meas) every realization's limit-state measures."""
     realization_chosen: NDArray[np.int8] | None = None
     """The realization whose limit state the case's fields hold (-1: not finished)."""
+    limit_mode: NDArray[np.str_] | None = None
+    """How the criterion fired just above each case's limit ("" where unknown)."""
 
     @property
     def record_ids(self) -> list[str]:
@@ -515,7 +522,8 @@ def read_results(path: Path | str) -> StudyResults:
             return _read(path, f)
         except ResultsError:
             raise
-        except (KeyError, OSError, ValueError, TypeError, IndexError) as exc:
+        except (KeyError, OSError, ValueError, TypeError, IndexError, RuntimeError) as exc:
+            # RuntimeError: HDF5 reporting a damaged structure (e.g. a bad heap signature)
             raise ResultsError(
                 f"{path}: corrupt or incomplete railquake results file ({type(exc).__name__}: "
                 f"{str(exc).splitlines()[0] if str(exc) else ''})"
@@ -627,6 +635,11 @@ def _read(path: Path, f: Any) -> StudyResults:
         sessions=sessions,
         format_version=version,
         realizations=int(f.attrs.get("realizations", 1)),
+        limit_mode=(
+            np.vectorize(lambda b: _text(b).strip("\x00"), otypes=[str])(cases["limit_mode"][...])
+            if "limit_mode" in cases
+            else None
+        ),
         realization_limit_pga_g=(
             np.asarray(cases["realization_limit_pga_g"][...], dtype=np.float64)
             if "realization_limit_pga_g" in cases
@@ -889,6 +902,10 @@ class ResultsWriter:
             if arr.size:
                 ta[i, j, k, : arr.size] = arr
         c["track_npts"][i, j, k] = accel.size
+        if "limit_mode" in c:
+            c["limit_mode"][i, j, k] = _fixed(result.limit_mode, 16)
+            c["limit_mode_wheel"][i, j, k] = _fixed(result.limit_mode_wheel, 16)
+            c["limit_mode_time_s"][i, j, k] = result.limit_mode_time_s
         if "realization_limit_pga_g" in c and np.asarray(result.realization_limit_pga_g).size:
             n_real = int(c["realization_limit_pga_g"].shape[3])
             if np.asarray(result.realization_limit_pga_g).size != n_real:
@@ -1060,6 +1077,13 @@ def _create_layout(
     hi.attrs["units"] = np.array(["g", "1", "1"], dtype=h5py.string_dtype())
     make("track_npts", np.int32, 0, "1")
     make("track_dt_s", np.float64, np.nan, "s")
+    lm = make("limit_mode", "S16", b"", None)
+    lm.attrs["long_name"] = (
+        "how the criterion fired in the smallest unsafe run above the limit: wheel_lift, "
+        "flange_climb, lateral_force (Q/P), unloading (dP/P0), wheelset_force (H)"
+    )
+    make("limit_mode_wheel", "S16", b"", None)
+    make("limit_mode_time_s", np.float64, np.nan, "s")
     for name, unit, what in (
         ("track_accel_mps2", "m/s^2", "acceleration"),
         ("track_velocity_mps", "m/s", "velocity"),
@@ -1112,6 +1136,9 @@ _CASE_DATASETS = (
     "history",
     "track_npts",
     "track_dt_s",
+    "limit_mode",
+    "limit_mode_wheel",
+    "limit_mode_time_s",
     "state",
 )
 _REALIZATION_DATASETS = (

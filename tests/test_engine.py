@@ -48,6 +48,25 @@ search: {steps: 3}
 COMPARED = ("state", "limit_pga_g", "max_qp_at_limit", "measure_values", "n_evaluations")
 
 
+class CaseCounter:
+    """A progress sink that counts finished cases (to stop a study after some of them)."""
+
+    def __init__(self) -> None:
+        self.n = 0
+
+    def start(self, progress, message):
+        pass
+
+    def case(self, progress, index, label, result):
+        self.n += 1
+
+    def note(self, message):
+        pass
+
+    def finish(self, progress, message):
+        pass
+
+
 def write_study(tmp_path: Path, text: str = TINY, name: str = "tiny.yaml") -> Path:
     p = tmp_path / name
     p.write_text(textwrap.dedent(text), encoding="utf-8")
@@ -174,22 +193,8 @@ def test_lowpass_removes_content_above_the_corner():
 def test_stop_and_resume_equals_an_uninterrupted_run(tiny_run, tmp_path):
     study, _, reference = tiny_run
     path = tmp_path / "resumed.h5"
-    done = {"n": 0}
-
-    class Counter:
-        def start(self, progress, message):
-            pass
-
-        def case(self, progress, index, label, result):
-            done["n"] += 1
-
-        def note(self, message):
-            pass
-
-        def finish(self, progress, message):
-            pass
-
-    first = run_study(study, path, RunOptions(), Counter(), should_stop=lambda: done["n"] >= 3)
+    counter = CaseCounter()
+    first = run_study(study, path, RunOptions(), counter, should_stop=lambda: counter.n >= 3)
     assert first.status == "partial" and first.computed == 3 and first.stopped == "signal"
     partial = read_results(path)
     assert partial.status == "partial" and partial.count(CASE_PENDING) == 5

@@ -12,7 +12,7 @@ import json
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from test_engine import TINY, assert_same_results, write_study
+from test_engine import TINY, CaseCounter, assert_same_results, write_study
 
 from railquake_cli.cli.main import cli
 from railquake_cli.study.config import load_study
@@ -97,22 +97,8 @@ def test_interrupted_k3_study_resumes_to_the_same_results(k3_run):
     _, three_path, d = k3_run
     study = load_study(d / "three.yaml")
     path = d / "resumed.h5"
-    done = {"n": 0}
-
-    class Counter:
-        def start(self, progress, message):
-            pass
-
-        def case(self, progress, index, label, result):
-            done["n"] += 1
-
-        def note(self, message):
-            pass
-
-        def finish(self, progress, message):
-            pass
-
-    first = run_study(study, path, RunOptions(), Counter(), should_stop=lambda: done["n"] >= 3)
+    counter = CaseCounter()
+    first = run_study(study, path, RunOptions(), counter, should_stop=lambda: counter.n >= 3)
     assert first.status == "partial"
     assert read_results(path).count(CASE_PENDING) == 5
     assert run_study(study, path, RunOptions()).status == "complete"

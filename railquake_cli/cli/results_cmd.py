@@ -179,6 +179,19 @@ max_bands_option = click.option(
 # --- rq rank -------------------------------------------------------------------------------
 
 
+def _within_record_cov(res: StudyResults, speeds: Any) -> Any:
+    """(n_v, n_T, n_meas) mean within-record COV over the realizations at ``speeds`` (the
+    selected studied speeds), or None for a study without realizations."""
+    if res.realizations <= 1 or res.realization_measures is None or res.realization_state is None:
+        return None
+    import numpy as np
+
+    from railquake_cli.reduce.cov import within_record_cov
+
+    sel = [int(np.flatnonzero(np.isclose(res.speeds_kmh, v))[0]) for v in speeds]
+    return within_record_cov(res.realization_measures[:, sel], res.realization_state[:, sel])
+
+
 @click.command("rank", epilog=RANK_EXAMPLE)
 @click.argument("results", metavar="RESULTS")
 @click.option(
@@ -243,6 +256,7 @@ def rank_command(
     speeds, periods, measures = cov.speeds_kmh, cov.periods_s, cov.measures
     counts = cov.counts
     boot = red.bootstrap
+    wc = _within_record_cov(res, speeds)
 
     if as_json:
         extra: dict[str, Any] = {}
@@ -276,15 +290,7 @@ def rank_command(
                     ),
                 },
             }
-        if res.realizations > 1 and res.realization_measures is not None:
-            from railquake_cli.reduce.cov import within_record_cov
-
-            assert res.realization_state is not None
-            sel = slice(None)
-            if speed_kmh is not None:
-                j0 = int(np.flatnonzero(np.isclose(res.speeds_kmh, speeds[0]))[0])
-                sel = slice(j0, j0 + 1)
-            wc = within_record_cov(res.realization_measures[:, sel], res.realization_state[:, sel])
+        if wc is not None:
             extra["realizations"] = res.realizations
             extra["within_record_cov"] = {m: wc[:, :, i] for i, m in enumerate(measures)}
             extra["noise_dominated"] = {
@@ -444,12 +450,7 @@ def rank_command(
         title=f"Ranking per period by mean COV over {over} (measure, mean COV"
         + (", p = chance of ranking first)" if boot is not None else ")"),
     )
-    if res.realizations > 1 and res.realization_measures is not None:
-        from railquake_cli.reduce.cov import within_record_cov
-
-        assert res.realization_state is not None
-        sel_j = [int(np.flatnonzero(np.isclose(res.speeds_kmh, v))[0]) for v in speeds]
-        wc = within_record_cov(res.realization_measures[:, sel_j], res.realization_state[:, sel_j])
+    if wc is not None:
         wrows: list[list[Any]] = []
         for i, m in enumerate(measures):
             cells_w: list[Any] = [m]

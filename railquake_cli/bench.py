@@ -47,17 +47,41 @@ def standard_case(kernel: str = "numba", cars: int = 8, window_duration_s: float
 def bench_standard_run(repeats: int = 5, twin_repeats: int = 1) -> dict[str, Any]:
     """Time the standard run with the numba kernel (median of ``repeats`` after a warm-up) and
     with the numpy twin (median of ``twin_repeats``) in the same invocation."""
+    import dataclasses
+
     case = standard_case("numba")
-    t_numba, all_numba = _median_time(lambda: case.run(0.2, stop_on_exceed=False), repeats)
+    # the baseline in the same run: the same case with plain fixed-point force iteration (the
+    # scheme before the modified Newton of issue 12), timed round-robin with the default
+    base = standard_case("numba")
+    sol = dataclasses.replace(base.params.solver, iteration="fixed_point")
+    base.params = dataclasses.replace(base.params, solver=sol)
+    for c in (case, base):
+        c.run(0.2, stop_on_exceed=False)  # warm-up
+    all_numba: list[float] = []
+    all_base: list[float] = []
+    for _ in range(repeats):
+        for c, times in ((case, all_numba), (base, all_base)):
+            t = time.perf_counter()
+            c.run(0.2, stop_on_exceed=False)
+            times.append(time.perf_counter() - t)
+    t_numba = statistics.median(all_numba)
+    t_base = statistics.median(all_base)
     twin = standard_case("numpy")
     t_numpy, all_numpy = _median_time(lambda: twin.run(0.2, stop_on_exceed=False), twin_repeats, 0)
     result = case.run(0.2, stop_on_exceed=False)
+    result_base = base.run(0.2, stop_on_exceed=False)
     return {
         "standard_run_s": t_numba,
         "numpy_twin_s": t_numpy,
         "twin_ratio": t_numpy / t_numba,
         "standard_run_all_s": all_numba,
         "numpy_twin_all_s": all_numpy,
+        "fixed_point_run_s": t_base,
+        "fixed_point_run_all_s": all_base,
+        "newton_speedup": t_base / t_numba,
+        "iterations_per_step": result.iterations / max(result.steps, 1),
+        "fixed_point_iterations_per_step": result_base.iterations / max(result_base.steps, 1),
+        "fixed_point_max_qp": result_base.max_qp,
         "steps": result.steps,
         "dt_s": case.dt_s,
         "cars": case.params.train.cars,

@@ -49,4 +49,10 @@ if has plot; then
   step rq plot "$OUT" --out out/example-figures
   "$RQ" plot "$OUT" --out out/example-figures
 fi
+if has report; then
+  step rq report "$OUT" -o out/example-report.html --force
+  "$RQ" report "$OUT" -o out/example-report.html --force
+else
+  echo "demo: rq report is not available in this build; skipped" >&2
+fi
 echo "demo: done; results in $OUT, log in out/example.log" >&2

@@ -200,6 +200,11 @@ def drive_kernel(
         np.zeros(nm), np.zeros(nm), irr, 0.0, float(irregularity_dx_m),
         limits, 1, 1, False, float(sol.tolerance_N), int(sol.max_iterations),
         float(sol.divergence_m),
+        integrator.contact_newton_matrix(
+            khat_inv, np.ascontiguousarray(vehicle.ws_dofs, dtype=np.int64),
+            np.ascontiguousarray(cp, dtype=np.float64), float(speed_mps), float(dt_s), theta,
+        ),
+        sol.iteration == "newton",
         0, 0, tacc, tvel, tdisp, tw, np.zeros((3, nm)), ns, True, hq, hp, hdy, hbody,
         np.zeros((ns, 0)),
     )  # fmt: skip

@@ -90,14 +90,24 @@ def cli(ctx: click.Context, debug: bool) -> None:
 
 def _register_all() -> None:
     from railquake_cli.cli import (
+        export_cmd,
         measures_cmd,
         records_cmd,
+        report_cmd,
         results_cmd,
         run_cmd,
         simulate_cmd,
     )
 
-    for module in (records_cmd, measures_cmd, simulate_cmd, run_cmd, results_cmd):
+    for module in (
+        records_cmd,
+        measures_cmd,
+        simulate_cmd,
+        run_cmd,
+        results_cmd,
+        export_cmd,
+        report_cmd,
+    ):
         module.register(cli)
     _examples_last(cli)
 

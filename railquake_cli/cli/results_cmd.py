@@ -192,6 +192,101 @@ def _within_record_cov(res: StudyResults, speeds: Any) -> Any:
     return within_record_cov(res.realization_measures[:, sel], res.realization_state[:, sel])
 
 
+def rank_document(res: StudyResults, red: StudyReduction, max_bands: int) -> dict[str, Any]:
+    """The document ``rq rank --json`` prints (NaN as None), from a results file and its
+    reduction (``reduce_results``); `rq report` shows the same numbers."""
+    import numpy as np
+
+    from railquake_cli.cli.output import _jsonable
+
+    cov, rk, bands = red.cov, red.ranking, red.bands
+    speeds, periods, measures = cov.speeds_kmh, cov.periods_s, cov.measures
+    counts = cov.counts
+    boot = red.bootstrap
+    wc = _within_record_cov(res, speeds)
+    extra: dict[str, Any] = {}
+    if boot is not None:
+        extra = {
+            "cov_ci90": {m: boot.cov_ci[:, :, i, :] for i, m in enumerate(measures)},
+            "p_best": {
+                _key(v): {
+                    _key(t): {m: float(boot.p_best[j, k, i]) for i, m in enumerate(measures)}
+                    for k, t in enumerate(periods)
+                }
+                for j, v in enumerate(speeds)
+            },
+            "p_best_period": {
+                _key(t): {m: float(boot.p_best_period[k, i]) for i, m in enumerate(measures)}
+                for k, t in enumerate(periods)
+            },
+            "ties": {_key(t): boot.ties(k) for k, t in enumerate(periods)},
+            "ties_by_speed": {
+                _key(v): {_key(t): boot.ties(k, j) for k, t in enumerate(periods)}
+                for j, v in enumerate(speeds)
+            },
+            "bootstrap": {
+                "n_resamples": boot.n_resamples,
+                "seed": boot.seed,
+                "confidence": boot.confidence,
+                "method": boot.method,
+                "tie_rule": (
+                    "tied with the best when its COV is at or below the best's in at least "
+                    f"{boot.tie_fraction:g} of the record resamples"
+                ),
+            },
+        }
+    if wc is not None:
+        extra["realizations"] = res.realizations
+        extra["within_record_cov"] = {m: wc[:, :, i] for i, m in enumerate(measures)}
+        extra["noise_dominated"] = {
+            _key(v): {
+                _key(t): [
+                    m
+                    for i, m in enumerate(measures)
+                    if np.isfinite(cov.cov[j, k, i])
+                    and np.isfinite(wc[j, k, i])
+                    and cov.cov[j, k, i] <= wc[j, k, i]
+                ]
+                for k, t in enumerate(periods)
+            }
+            for j, v in enumerate(speeds)
+        }
+    band_dicts = [_band_dict(b) for b in bands.bands]
+    if boot is not None:
+        for d, p in zip(band_dicts, boot.band_p_best, strict=True):
+            d["p_best"] = p
+    return _jsonable(
+        {
+            "results": str(res.path),
+            "study": res.name,
+            "status": res.status,
+            "speeds_kmh": speeds,
+            "periods_s": periods,
+            "measures": list(measures),
+            "units": {m: res.units.get(m, "") for m in measures},
+            "cov": {m: cov.cov[:, :, i] for i, m in enumerate(measures)},
+            "rank": {m: red.ranks[:, :, i] for i, m in enumerate(measures)},
+            "mean_cov": {m: rk.mean_cov[:, i] for i, m in enumerate(measures)},
+            "mean_rank": {m: rk.mean_rank[:, i] for i, m in enumerate(measures)},
+            "ranking": {_key(t): rk.names(k) for k, t in enumerate(periods)},
+            "per_period_best": {
+                _key(t): b for t, b in zip(periods, bands.per_period_best, strict=True)
+            },
+            "bands": band_dicts,
+            "bands_cost": bands.total_cost,
+            "max_bands": max_bands,
+            "counts": {
+                "n_used": counts.n_used,
+                "n_censored": counts.n_censored,
+                "n_failed": counts.n_failed,
+                "n_unsafe_at_zero": counts.n_unsafe_at_zero,
+                "n_pending": counts.n_pending,
+            },
+            **extra,
+        }
+    )
+
+
 @click.command("rank", epilog=RANK_EXAMPLE)
 @click.argument("results", metavar="RESULTS")
 @click.option(
@@ -256,91 +351,11 @@ def rank_command(
     speeds, periods, measures = cov.speeds_kmh, cov.periods_s, cov.measures
     counts = cov.counts
     boot = red.bootstrap
-    wc = _within_record_cov(res, speeds)
 
     if as_json:
-        extra: dict[str, Any] = {}
-        if boot is not None:
-            extra = {
-                "cov_ci90": {m: boot.cov_ci[:, :, i, :] for i, m in enumerate(measures)},
-                "p_best": {
-                    _key(v): {
-                        _key(t): {m: float(boot.p_best[j, k, i]) for i, m in enumerate(measures)}
-                        for k, t in enumerate(periods)
-                    }
-                    for j, v in enumerate(speeds)
-                },
-                "p_best_period": {
-                    _key(t): {m: float(boot.p_best_period[k, i]) for i, m in enumerate(measures)}
-                    for k, t in enumerate(periods)
-                },
-                "ties": {_key(t): boot.ties(k) for k, t in enumerate(periods)},
-                "ties_by_speed": {
-                    _key(v): {_key(t): boot.ties(k, j) for k, t in enumerate(periods)}
-                    for j, v in enumerate(speeds)
-                },
-                "bootstrap": {
-                    "n_resamples": boot.n_resamples,
-                    "seed": boot.seed,
-                    "confidence": boot.confidence,
-                    "method": boot.method,
-                    "tie_rule": (
-                        "tied with the best when its COV is at or below the best's in at least "
-                        f"{boot.tie_fraction:g} of the record resamples"
-                    ),
-                },
-            }
-        if wc is not None:
-            extra["realizations"] = res.realizations
-            extra["within_record_cov"] = {m: wc[:, :, i] for i, m in enumerate(measures)}
-            extra["noise_dominated"] = {
-                _key(v): {
-                    _key(t): [
-                        m
-                        for i, m in enumerate(measures)
-                        if np.isfinite(cov.cov[j, k, i])
-                        and np.isfinite(wc[j, k, i])
-                        and cov.cov[j, k, i] <= wc[j, k, i]
-                    ]
-                    for k, t in enumerate(periods)
-                }
-                for j, v in enumerate(speeds)
-            }
-        band_dicts = [_band_dict(b) for b in bands.bands]
-        if boot is not None:
-            for d, p in zip(band_dicts, boot.band_p_best, strict=True):
-                d["p_best"] = p
-        print_json(
-            {
-                "results": str(res.path),
-                "study": res.name,
-                "status": res.status,
-                "speeds_kmh": speeds,
-                "periods_s": periods,
-                "measures": list(measures),
-                "units": {m: res.units.get(m, "") for m in measures},
-                "cov": {m: cov.cov[:, :, i] for i, m in enumerate(measures)},
-                "rank": {m: red.ranks[:, :, i] for i, m in enumerate(measures)},
-                "mean_cov": {m: rk.mean_cov[:, i] for i, m in enumerate(measures)},
-                "mean_rank": {m: rk.mean_rank[:, i] for i, m in enumerate(measures)},
-                "ranking": {_key(t): rk.names(k) for k, t in enumerate(periods)},
-                "per_period_best": {
-                    _key(t): b for t, b in zip(periods, bands.per_period_best, strict=True)
-                },
-                "bands": band_dicts,
-                "bands_cost": bands.total_cost,
-                "max_bands": max_bands,
-                "counts": {
-                    "n_used": counts.n_used,
-                    "n_censored": counts.n_censored,
-                    "n_failed": counts.n_failed,
-                    "n_unsafe_at_zero": counts.n_unsafe_at_zero,
-                    "n_pending": counts.n_pending,
-                },
-                **extra,
-            }
-        )
+        print_json(rank_document(res, red, max_bands))
         return
+    wc = _within_record_cov(res, speeds)
 
     if as_csv:
         rows = []
@@ -543,6 +558,65 @@ def _interp_note(at: LimitsAtPeriod, periods: Any) -> str | None:
     )
 
 
+def limits_selection(
+    red: StudyReduction, period_s: float, measure: str | None, speed_kmh: float | None
+) -> tuple[str, str, LimitsAtPeriod, list[Any]]:
+    """What ``rq limits`` shows at ``period_s``: (measure, where it comes from, the limits at the
+    period, the SpeedLimit of every studied speed or of ``speed_kmh``)."""
+    from railquake_cli.reduce import limits_at_period
+
+    name, origin = _measure_at(red, period_s, measure)
+    at = limits_at_period(red.limits, period_s, name)
+    if speed_kmh is None:
+        picked = [at.at_speed(float(v)) for v in at.speeds_kmh]
+    else:
+        picked = [at.at_speed(speed_kmh)]
+    return name, origin, at, picked
+
+
+def limits_document(
+    res: StudyResults,
+    red: StudyReduction,
+    period_s: float,
+    name: str,
+    origin: str,
+    at: LimitsAtPeriod,
+    picked: list[Any],
+) -> dict[str, Any]:
+    """The document ``rq limits --json`` prints (NaN as None), from :func:`limits_selection`."""
+    from railquake_cli.cli.output import _jsonable
+
+    unit = at.unit
+    doc: dict[str, Any] = {
+        "period_s": period_s,
+        "measure": name,
+        "unit": unit,
+        "limits": {_key(s.speed_kmh): s.minimum for s in picked},
+        "measure_from": origin,
+        "interpolated": at.point.interpolated,
+        "between_periods_s": (
+            [
+                at.point.lower_period_s(red.limits.periods_s),
+                at.point.upper_period_s(red.limits.periods_s),
+            ]
+            if at.point.interpolated
+            else None
+        ),
+        "p05": {_key(s.speed_kmh): s.p05 for s in picked},
+        "p16": {_key(s.speed_kmh): s.p16 for s in picked},
+        "median": {_key(s.speed_kmh): s.median for s in picked},
+        "fragility": {_key(s.speed_kmh): {"theta": s.theta, "beta": s.beta} for s in picked},
+        "n_records": {_key(s.speed_kmh): s.n_values for s in picked},
+        "governing_speed_kmh": {_key(s.speed_kmh): s.governing_speed_kmh for s in picked},
+        "governing_record": {
+            _key(s.speed_kmh): [res.records[r].id for r in s.governing_records] for s in picked
+        },
+        "bands": [_band_dict(b) for b in red.bands.bands],
+        "results": str(res.path),
+    }
+    return _jsonable(doc)
+
+
 @click.command("limits", epilog=LIMITS_EXAMPLE)
 @period_option
 @click.option(
@@ -580,21 +654,12 @@ def limits_command(
     interpolated linearly; outside them the command refuses (exit 2).
     """
     _exclusive(as_json=as_json, as_csv=as_csv, as_markdown=as_markdown)
-    from railquake_cli.reduce import limits_at_period
-
     res = load_results(resolve_results_path(results_opt))
     red = reduce_results(res, max_bands=max_bands)
-    name, origin = _measure_at(red, period_s, measure)
-    at = limits_at_period(red.limits, period_s, name)
+    name, origin, at, picked = limits_selection(red, period_s, measure, speed_kmh)
     unit = at.unit
     note = _interp_note(at, red.limits.periods_s)
 
-    if speed_kmh is None:
-        speeds = [float(v) for v in at.speeds_kmh]
-        picked = [at.at_speed(v) for v in speeds]
-    else:
-        speeds = [speed_kmh]
-        picked = [at.at_speed(speed_kmh)]
     for s in picked:
         if not math.isfinite(s.minimum):
             warn(
@@ -603,34 +668,7 @@ def limits_command(
             )
 
     if as_json:
-        doc: dict[str, Any] = {
-            "period_s": period_s,
-            "measure": name,
-            "unit": unit,
-            "limits": {_key(s.speed_kmh): s.minimum for s in picked},
-            "measure_from": origin,
-            "interpolated": at.point.interpolated,
-            "between_periods_s": (
-                [
-                    at.point.lower_period_s(red.limits.periods_s),
-                    at.point.upper_period_s(red.limits.periods_s),
-                ]
-                if at.point.interpolated
-                else None
-            ),
-            "p05": {_key(s.speed_kmh): s.p05 for s in picked},
-            "p16": {_key(s.speed_kmh): s.p16 for s in picked},
-            "median": {_key(s.speed_kmh): s.median for s in picked},
-            "fragility": {_key(s.speed_kmh): {"theta": s.theta, "beta": s.beta} for s in picked},
-            "n_records": {_key(s.speed_kmh): s.n_values for s in picked},
-            "governing_speed_kmh": {_key(s.speed_kmh): s.governing_speed_kmh for s in picked},
-            "governing_record": {
-                _key(s.speed_kmh): [res.records[r].id for r in s.governing_records] for s in picked
-            },
-            "bands": [_band_dict(b) for b in red.bands.bands],
-            "results": str(res.path),
-        }
-        print_json(doc)
+        print_json(limits_document(res, red, period_s, name, origin, at, picked))
         return
 
     header = ["speed_kmh", "limit", "p05", "p16", "median", "theta", "beta", "n_records"]
@@ -1328,6 +1366,7 @@ def plot_command(
         fragility_case=(jv, kt),
         formats=fmts,
         title=res.name,
+        subtitle=plots.study_caption(res.name, [r.source for r in res.records]),
     )
     if as_json:
         print_json({"out": str(out_dir), "files": [str(p) for p in written]})

@@ -35,6 +35,7 @@ from numpy.typing import NDArray
 
 from railquake_cli.model.contact import (
     CP_B0,
+    CP_G,
     CP_GAP,
     CP_LIFT,
     CP_P0,
@@ -48,7 +49,9 @@ S_STEPS, S_NONCONV, S_STOPPED, S_EXCEEDED, S_DIVERGED, S_MAX_ITER, S_SAMPLES = 5
 S_EXC_KIND, S_EXC_STEP, S_EXC_WHEEL, S_EXC_LIFTED, S_EXC_FLANGE = 12, 13, 14, 15, 16
 """The first exceedance: what fired (1 Q/P, 2 ΔP/P0, 3 H), when (step), on which wheel, and
 whether that wheel had lifted / its wheelset was in flange contact (1.0 or 0.0)."""
-N_STATS = 17
+S_ITER_SUM = 17
+"""Force iterations summed over the run's steps (the mean per step is this / steps)."""
+N_STATS = 18
 
 
 @numba.njit(cache=True)
@@ -67,6 +70,54 @@ def wilson_constants(dt: float, theta: float) -> NDArray[np.float64]:
     wc[7] = dt / 2.0
     wc[8] = dt * dt / 6.0
     return wc
+
+
+def contact_newton_matrix(
+    Khat_inv: NDArray[np.float64],
+    ws_dofs: NDArray[np.int64],
+    cp: NDArray[np.float64],
+    speed: float,
+    dt: float,
+    theta: float,
+) -> NDArray[np.float64]:
+    """N = (I − J)⁻¹ for the modified-Newton force iteration of one car (nwd × nwd).
+
+    Within a step the wheelset displacements and velocities at t+Δt are linear in the car's
+    contact forces F (u = u_b + a8·a4·θ·G·F, v = v_b + a7·a4·θ·G·F with G the wheelset block of
+    K̂⁻¹), so the iteration solves F = f(u(F), v(F)). J = ∂f/∂u · ∂u/∂F + ∂f/∂v · ∂v/∂F with the
+    contact law's derivatives taken by central differences at the static state (centred
+    wheelset, static wheel loads, no creep, no flange contact, rails at rest). The iteration
+    F ← F + N·(f(F) − F) removes the linear part of the fixed-point map's contraction (Hertz
+    springs, creep damping) and leaves only the nonlinear remainder; its converged forces are
+    those of plain substitution to the tolerance (the test is the same |f(F) − F| < tol).
+    """
+    wc = wilson_constants(dt, theta)
+    a4, a7, a8 = wc[4], wc[7], wc[8]
+    nwd = ws_dofs.size
+    G = Khat_inv[np.ix_(ws_dofs, ws_dofs)]
+    z0 = -cp[CP_G] * cp[CP_P0] ** (2.0 / 3.0)  # static Hertz deflection: P = (δ/G)^1.5 = P0
+    x0 = np.array([0.0, z0, 0.0, 0.0, 0.0, 0.0, 0.0])  # y z φ ψ ẏ φ̇ ψ̇
+
+    def f(x: NDArray[np.float64]) -> NDArray[np.float64]:
+        out = wheelset_forces(
+            x[0], x[1], x[2], x[3], x[4], x[5], x[6], 0.0, 0.0, 0.0, 0.0, 0.0, speed, cp
+        )
+        return np.array(out[:4])
+
+    h = np.array([1e-7, 1e-7, 1e-7, 1e-7, 1e-5, 1e-5, 1e-5])
+    jac = np.empty((4, 7))
+    for i in range(7):
+        e = np.zeros(7)
+        e[i] = h[i]
+        jac[:, i] = (f(x0 + e) - f(x0 - e)) / (2.0 * h[i])
+    ju = jac[:, :4]
+    jv = np.zeros((4, 4))
+    jv[:, 0], jv[:, 2], jv[:, 3] = jac[:, 4], jac[:, 5], jac[:, 6]  # the vertical velocity: unused
+    n_ws = nwd // 4
+    Ju = np.kron(np.eye(n_ws), ju)
+    Jv = np.kron(np.eye(n_ws), jv)
+    J = (a8 * a4 * theta) * Ju @ G + (a7 * a4 * theta) * Jv @ G
+    return np.ascontiguousarray(np.linalg.inv(np.eye(nwd) - J))
 
 
 @numba.njit(cache=True)
@@ -337,6 +388,8 @@ def run_kernel_numba(
     tol: float,
     max_iter: int,
     div_lim: float,
+    Nws: NDArray[np.float64],
+    newton: bool,
     # outputs
     track_offset: int,
     track_from: int,
@@ -421,6 +474,7 @@ def run_kernel_numba(
     Fc = np.zeros((n_cars, nwd))
     Fc_prev = np.zeros((n_cars, nwd))
     Fc_new = np.zeros((n_cars, nwd))
+    Fcalc = np.zeros((n_cars, nwd))
     Fb = np.zeros(nm)
     Fb_new = np.zeros(nm)
     base = np.zeros((n_cars, nd))
@@ -741,10 +795,10 @@ def run_kernel_numba(
                     )
                     if dd > dF:
                         dF = dd
-                    Fc_new[c, j0] = Fy
-                    Fc_new[c, j0 + 1] = Fz
-                    Fc_new[c, j0 + 2] = Mphi
-                    Fc_new[c, j0 + 3] = Mpsi
+                    Fcalc[c, j0] = Fy
+                    Fcalc[c, j0 + 1] = Fz
+                    Fcalc[c, j0 + 2] = Mphi
+                    Fcalc[c, j0 + 3] = Mpsi
                     Qw[2 * g] = QL
                     Qw[2 * g + 1] = QR
                     Pw[2 * g] = PL
@@ -752,6 +806,22 @@ def run_kernel_numba(
                     Hw[g] = H
                     dyw[g] = wsu[j0] - 0.5 * (yrL + yrR)
             n_it += 1
+            done = step < 0 or dF < tol or n_it >= max_iter
+            if newton and not done:
+                # modified Newton: F += N·(f(F) − F), N = (I − J)⁻¹ with J the linearised
+                # contact law's dependence on the wheelset's own forces (contact_newton_matrix)
+                for c in range(n_cars):
+                    for j in range(nwd):
+                        tmp[j] = Fcalc[c, j] - Fc_new[c, j]
+                    for j in range(nwd):
+                        acc = Fc_new[c, j]
+                        for m in range(nwd):
+                            acc += Nws[j, m] * tmp[m]
+                        Fc_new[c, j] = acc
+            else:
+                for c in range(n_cars):
+                    for j in range(nwd):
+                        Fc_new[c, j] = Fcalc[c, j]
             if step < 0 or dF < tol:
                 converged = True
                 break
@@ -759,6 +829,8 @@ def run_kernel_numba(
                 break
         if n_it > stats[10]:
             stats[10] = n_it
+        if step >= 0:
+            stats[S_ITER_SUM] += n_it
 
         # bridge modal loads from the final contact forces (equal and opposite)
         _bridge_loads(
@@ -767,11 +839,11 @@ def run_kernel_numba(
         )  # fmt: skip
         for k in range(nm):
             Fb_new[k] = 0.0
-        for k in range(n_lat_modes):
-            acc = 0.0
-            for a in range(n_ar):
-                acc += lat_phi[arow[a], k] * rowf[a]
-            Fb_new[k] = acc
+        for a in range(n_ar):  # row by row: lat_phi is row-major, so the inner loop vectorises
+            ra = arow[a]
+            fa = rowf[a]
+            for k in range(n_lat_modes):
+                Fb_new[k] += lat_phi[ra, k] * fa
         for sl in range(ns):
             s = s_lo + sl
             for n in range(n_vert):
@@ -946,7 +1018,7 @@ def run_kernel_numpy(
     stop_g, stop_par, n_spans, bgeo, omega, zeta, gamma, lat_phi, n_lat_modes, n_lat_local,
     vert_offset, n_vert, vert_scale, tors_offset, n_tors, tors_scale, obs, q_init, qd_init, irr,
     irr_x0, irr_dx,
-    limits, min_dur_steps, qp_avg_steps, stop_on_exceed, tol, max_iter, div_lim,
+    limits, min_dur_steps, qp_avg_steps, stop_on_exceed, tol, max_iter, div_lim, Nws, newton,
     track_offset, track_from, track_acc, track_vel, track_disp, track_w, state_end,
     n_hist, hist_on, hist_Q, hist_P, hist_dy, hist_body, hist_stop,
 ):  # fmt: skip
@@ -1088,18 +1160,21 @@ def run_kernel_numpy(
             )  # fmt: skip
             Fcalc = np.stack([Fy, Fz, Mphi, Mpsi], axis=1).reshape(n_cars, 4 * n_ws_car)
             dF = float(np.max(np.abs(Fcalc - Fc_new)))
-            Fc_new = Fcalc
+            n_it += 1
+            done = step < 0 or dF < tol or n_it >= max_iter
+            Fc_new = Fc_new + (Fcalc - Fc_new) @ Nws.T if newton and not done else Fcalc
             Qw = np.stack([QL, QR], axis=1).ravel()
             Pw = np.stack([PL, PR], axis=1).ravel()
             Hw = H
             dyw = wsu[:, 0] - 0.5 * (yrL + yrR)
-            n_it += 1
             if step < 0 or dF < tol:
                 converged = True
                 break
             if n_it >= max_iter:
                 break
         stats[S_MAX_ITER] = max(stats[S_MAX_ITER], n_it)
+        if step >= 0:
+            stats[S_ITER_SUM] += n_it
         Fb_new = bridge_loads(Fc_new, *geo)
         if step < 0:
             Fc = Fc_new

@@ -366,8 +366,15 @@ class SolverParams:
     preroll_s: float = 1.0  # train runs on the bridge without earthquake first, to settle
     kernel: str = "numba"  # "numba" or "numpy" (the pure-numpy twin, for testing)
     divergence_m: float = 1.0  # a train displacement from its static state beyond this: diverged
+    # the wheel–rail force iteration: "newton" (modified Newton with the contact law linearised
+    # at the static state, docs/model.md) or "fixed_point" (plain substitution, the pre-1.0 scheme)
+    iteration: str = "newton"
 
     def validate(self) -> None:
+        if self.iteration not in ("newton", "fixed_point"):
+            raise ParameterError(
+                f"solver.iteration = {self.iteration!r}: expected newton or fixed_point"
+            )
         _positive(
             "solver", dt_s=self.dt_s, tolerance_N=self.tolerance_N, divergence_m=self.divergence_m
         )

@@ -118,6 +118,7 @@ class RunResult:
     stopped_early: bool
     wall_s: float
     max_iterations: int = 0
+    iterations: int = 0  # force iterations summed over the steps
     histories: dict[str, NDArray[np.float64]] | None = field(default=None, repr=False)
     pga_g: float = 0.0
     # the whole record's box sums so far (pre-segment + coupled run) and the bridge's final modal
@@ -314,6 +315,9 @@ class PreparedCase:
         self._stop_g, self._stop_par = _bumpstop_arguments(car, train)
         cp = contact_vector(train, params.contact, kc)
         self._cp = cp
+        self._nws = integrator.contact_newton_matrix(
+            khat_inv, self._ws_dofs, cp, self.speed_mps, self.dt_s, sol.theta
+        )
         # track
         # the sample's values at x do not depend on its length: round the length up to whole
         # kilometres so that cases with different bridge lengths share one cached sample
@@ -505,7 +509,7 @@ class PreparedCase:
             np.ascontiguousarray(hand[1]), self._irr, self._irr_x0, self._irr_dx,
             self._limits, self._min_dur_steps, self._qp_avg_steps, bool(stop_on_exceed),
             sol.tolerance_N,
-            sol.max_iterations, sol.divergence_m,
+            sol.max_iterations, sol.divergence_m, self._nws, sol.iteration == "newton",
             self._n_c - self._n_lo, track_from, sums[0], sums[1], sums[2], sums[3], state_end,
             ns, bool(histories), hq, hp, hdy, hbody, hstop,
         )  # fmt: skip
@@ -574,6 +578,7 @@ class PreparedCase:
             stopped_early=bool(stats[integrator.S_STOPPED] > 0),
             wall_s=wall,
             max_iterations=int(stats[integrator.S_MAX_ITER]),
+            iterations=int(stats[integrator.S_ITER_SUM]),
             histories=hist,
             pga_g=float(pga_g),
             track_sums=sums,

@@ -304,6 +304,13 @@ class StudyResults:
             n = int(f["cases"]["n_evaluations"][i, j, k])
             return np.asarray(f["cases"]["history"][i, j, k, :n, :], dtype=np.float64)
 
+    def to_xarray(self) -> Any:
+        """The results as a labelled ``xarray.Dataset`` (record × speed × period × measure);
+        layout in docs/results-format.md ("Export")."""
+        from railquake_cli.reduce.export import to_dataset
+
+        return to_dataset(self)
+
 
 def _axis_index(axis: NDArray[np.float64], value: float) -> int | None:
     hits = np.flatnonzero(np.isclose(axis, value, rtol=1e-9, atol=1e-9))

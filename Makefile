@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 STAMP_TEST := $(VENV)/.installed-test
 
-.PHONY: demo test lint bench clean install
+.PHONY: demo test lint bench clean install reproduce
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -35,6 +35,10 @@ test: $(STAMP_TEST)
 
 bench: $(STAMP)
 	$(BIN)/rq bench
+
+# the reference study in period slices, resumable (docs/reproduction.md; hours on 2 cores)
+reproduce: $(STAMP)
+	bash scripts/reproduce.sh
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache .mypy_cache .ruff_cache

@@ -10,8 +10,10 @@
 # collapse assessment rather than spread. Its COVs and rankings are therefore not the paper's
 # numbers. To run the paper's selection on your own PEER download, see configs/peer-template.yaml.
 #
-# Size: 44 × 7 × 10 = 3080 cases, ~10 runs each over the whole record (the default criterion
-# window: 20–90 s, mean ~44 s, plus the 1 s pre-roll). Estimated time: docs/performance.md ("Study engine"). Run it unattended:
+# Size: 44 × 7 × 10 = 3080 cases, ~9 runs each over the whole record (the default criterion
+# window: 20–100 s, mean 44 s, plus the 1 s pre-roll). Estimated time: docs/performance.md
+# ("Study throughput"), hours on 2 cores. `make reproduce` runs it in period slices and reduces
+# it (docs/reproduction.md); or run it unattended as one file:
 #   rq run configs/reference.yaml -o out/reference.h5 -j 2 --max-time 8h --log out/reference.log
 # and again (from cron, docs/cron.md) until `rq status out/reference.h5` says complete.
 name: reference
@@ -33,7 +35,10 @@ search:
   steps: 8
   pga_max_g: 1.0
   on_safe_at_bound: censor
-  check_zero: true
+  # no run at zero amplitude: it costs a whole-record run per case (~15 % of a case) and the
+  # limits are the same bit for bit whenever the train is safe without earthquake; the search
+  # still runs zero last when no positive amplitude was safe (docs/performance.md, issue 12)
+  check_zero: false
 
 # window: the default, each record's whole record after a 1 s pre-roll (docs/config.md)
 

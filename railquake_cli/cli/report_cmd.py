@@ -5,7 +5,7 @@ from __future__ import annotations
 import click
 
 from railquake_cli.cli.outpath import force_option, guard_output
-from railquake_cli.cli.output import info, json_option, print_json
+from railquake_cli.cli.output import info, json_option, print_json, warn
 from railquake_cli.cli.results_cmd import load_results, max_bands_option
 
 REPORT_EXAMPLE = (
@@ -81,6 +81,7 @@ def report_command(
         n_bootstrap=n_bootstrap,
         seed=seed,
         figures=not no_figures,
+        on_warning=warn,
     )
     size = path.stat().st_size
     if as_json:

@@ -27,10 +27,20 @@ from railquake_cli.cli.output import (
     warn,
 )
 from railquake_cli.errors import InputError, RecordError, ResultsError
+from railquake_cli.reduce.documents import (
+    _interp_note,
+    _measure_at,
+    _within_record_cov,
+    limits_document,
+    limits_selection,
+    rank_document,
+    reduce_results,
+    stored_study,
+)
+from railquake_cli.reduce.documents import selection_chart_data as _selection_chart_data
 
 if TYPE_CHECKING:
     from railquake_cli.records import SeriesKind
-    from railquake_cli.reduce import Band, LimitsAtPeriod, StudyReduction
     from railquake_cli.study.results import StudyResults
 
 RANK_EXAMPLE = "\b\nExample:\n  rq rank results.h5\n  rq rank results.h5 --speed 300 --json\n  rq rank results.h5 --csv > cov.csv"
@@ -44,11 +54,6 @@ RESULTS_ENV = "RQ_RESULTS"
 
 
 # --- shared helpers ------------------------------------------------------------------------
-
-
-def _key(x: float) -> str:
-    """The JSON key of a speed or period: ``300``, ``0.7``."""
-    return f"{float(x):g}"
 
 
 def resolve_results_path(option: str | None) -> Path:
@@ -93,40 +98,6 @@ def _warn_about_cases(res: StudyResults) -> None:
         warn(f"{res.path}: {n_failed} failed case(s) left out (see `rq status {res.path}`)")
     if res.count(CASE_DONE) == 0:
         warn(f"{res.path}: no case ended in a limit; there is nothing to reduce")
-
-
-def reduce_results(
-    res: StudyResults,
-    speed_kmh: float | None = None,
-    max_bands: int = 3,
-    n_bootstrap: int = 0,
-    seed: int = 0,
-) -> StudyReduction:
-    """All reductions of a results file (over one speed, or all)."""
-    from railquake_cli.reduce import reduce_study
-
-    return reduce_study(
-        res.measure_values,
-        res.state,
-        res.speeds_kmh,
-        res.periods_s,
-        res.measures,
-        res.units,
-        max_bands=max_bands,
-        speed_kmh=speed_kmh,
-        n_bootstrap=n_bootstrap,
-        seed=seed,
-    )
-
-
-def _band_dict(band: Band) -> dict[str, Any]:
-    return {
-        "from_s": band.from_s,
-        "to_s": band.to_s,
-        "measure": band.measure,
-        "periods_s": list(band.periods_s),
-        "cost": band.cost,
-    }
 
 
 def _finite_positive(name: str):
@@ -177,114 +148,6 @@ max_bands_option = click.option(
 
 
 # --- rq rank -------------------------------------------------------------------------------
-
-
-def _within_record_cov(res: StudyResults, speeds: Any) -> Any:
-    """(n_v, n_T, n_meas) mean within-record COV over the realizations at ``speeds`` (the
-    selected studied speeds), or None for a study without realizations."""
-    if res.realizations <= 1 or res.realization_measures is None or res.realization_state is None:
-        return None
-    import numpy as np
-
-    from railquake_cli.reduce.cov import within_record_cov
-
-    sel = [int(np.flatnonzero(np.isclose(res.speeds_kmh, v))[0]) for v in speeds]
-    return within_record_cov(res.realization_measures[:, sel], res.realization_state[:, sel])
-
-
-def rank_document(res: StudyResults, red: StudyReduction, max_bands: int) -> dict[str, Any]:
-    """The document ``rq rank --json`` prints (NaN as None), from a results file and its
-    reduction (``reduce_results``); `rq report` shows the same numbers."""
-    import numpy as np
-
-    from railquake_cli.cli.output import _jsonable
-
-    cov, rk, bands = red.cov, red.ranking, red.bands
-    speeds, periods, measures = cov.speeds_kmh, cov.periods_s, cov.measures
-    counts = cov.counts
-    boot = red.bootstrap
-    wc = _within_record_cov(res, speeds)
-    extra: dict[str, Any] = {}
-    if boot is not None:
-        extra = {
-            "cov_ci90": {m: boot.cov_ci[:, :, i, :] for i, m in enumerate(measures)},
-            "p_best": {
-                _key(v): {
-                    _key(t): {m: float(boot.p_best[j, k, i]) for i, m in enumerate(measures)}
-                    for k, t in enumerate(periods)
-                }
-                for j, v in enumerate(speeds)
-            },
-            "p_best_period": {
-                _key(t): {m: float(boot.p_best_period[k, i]) for i, m in enumerate(measures)}
-                for k, t in enumerate(periods)
-            },
-            "ties": {_key(t): boot.ties(k) for k, t in enumerate(periods)},
-            "ties_by_speed": {
-                _key(v): {_key(t): boot.ties(k, j) for k, t in enumerate(periods)}
-                for j, v in enumerate(speeds)
-            },
-            "bootstrap": {
-                "n_resamples": boot.n_resamples,
-                "seed": boot.seed,
-                "confidence": boot.confidence,
-                "method": boot.method,
-                "tie_rule": (
-                    "tied with the best when its COV is at or below the best's in at least "
-                    f"{boot.tie_fraction:g} of the record resamples"
-                ),
-            },
-        }
-    if wc is not None:
-        extra["realizations"] = res.realizations
-        extra["within_record_cov"] = {m: wc[:, :, i] for i, m in enumerate(measures)}
-        extra["noise_dominated"] = {
-            _key(v): {
-                _key(t): [
-                    m
-                    for i, m in enumerate(measures)
-                    if np.isfinite(cov.cov[j, k, i])
-                    and np.isfinite(wc[j, k, i])
-                    and cov.cov[j, k, i] <= wc[j, k, i]
-                ]
-                for k, t in enumerate(periods)
-            }
-            for j, v in enumerate(speeds)
-        }
-    band_dicts = [_band_dict(b) for b in bands.bands]
-    if boot is not None:
-        for d, p in zip(band_dicts, boot.band_p_best, strict=True):
-            d["p_best"] = p
-    return _jsonable(
-        {
-            "results": str(res.path),
-            "study": res.name,
-            "status": res.status,
-            "speeds_kmh": speeds,
-            "periods_s": periods,
-            "measures": list(measures),
-            "units": {m: res.units.get(m, "") for m in measures},
-            "cov": {m: cov.cov[:, :, i] for i, m in enumerate(measures)},
-            "rank": {m: red.ranks[:, :, i] for i, m in enumerate(measures)},
-            "mean_cov": {m: rk.mean_cov[:, i] for i, m in enumerate(measures)},
-            "mean_rank": {m: rk.mean_rank[:, i] for i, m in enumerate(measures)},
-            "ranking": {_key(t): rk.names(k) for k, t in enumerate(periods)},
-            "per_period_best": {
-                _key(t): b for t, b in zip(periods, bands.per_period_best, strict=True)
-            },
-            "bands": band_dicts,
-            "bands_cost": bands.total_cost,
-            "max_bands": max_bands,
-            "counts": {
-                "n_used": counts.n_used,
-                "n_censored": counts.n_censored,
-                "n_failed": counts.n_failed,
-                "n_unsafe_at_zero": counts.n_unsafe_at_zero,
-                "n_pending": counts.n_pending,
-            },
-            **extra,
-        }
-    )
 
 
 @click.command("rank", epilog=RANK_EXAMPLE)
@@ -537,86 +400,6 @@ def rank_command(
 # --- rq limits -----------------------------------------------------------------------------
 
 
-def _measure_at(red: StudyReduction, period_s: float, measure: str | None) -> tuple[str, str]:
-    """The measure to use at ``period_s`` and where it comes from."""
-    from railquake_cli.reduce import band_for_period
-    from railquake_cli.reduce.limits import locate_period, measure_index
-
-    locate_period(red.cov.periods_s, period_s)  # refuse outside the range first
-    if measure is not None:
-        return red.cov.measures[measure_index(red.cov.measures, measure)], "--measure"
-    band = band_for_period(red.bands.bands, period_s)
-    return band.measure, f"band {band.from_s:g}-{band.to_s:g} s"
-
-
-def _interp_note(at: LimitsAtPeriod, periods: Any) -> str | None:
-    if not at.point.interpolated:
-        return None
-    return (
-        f"interpolated linearly between the studied periods "
-        f"{at.point.lower_period_s(periods):g} s and {at.point.upper_period_s(periods):g} s"
-    )
-
-
-def limits_selection(
-    red: StudyReduction, period_s: float, measure: str | None, speed_kmh: float | None
-) -> tuple[str, str, LimitsAtPeriod, list[Any]]:
-    """What ``rq limits`` shows at ``period_s``: (measure, where it comes from, the limits at the
-    period, the SpeedLimit of every studied speed or of ``speed_kmh``)."""
-    from railquake_cli.reduce import limits_at_period
-
-    name, origin = _measure_at(red, period_s, measure)
-    at = limits_at_period(red.limits, period_s, name)
-    if speed_kmh is None:
-        picked = [at.at_speed(float(v)) for v in at.speeds_kmh]
-    else:
-        picked = [at.at_speed(speed_kmh)]
-    return name, origin, at, picked
-
-
-def limits_document(
-    res: StudyResults,
-    red: StudyReduction,
-    period_s: float,
-    name: str,
-    origin: str,
-    at: LimitsAtPeriod,
-    picked: list[Any],
-) -> dict[str, Any]:
-    """The document ``rq limits --json`` prints (NaN as None), from :func:`limits_selection`."""
-    from railquake_cli.cli.output import _jsonable
-
-    unit = at.unit
-    doc: dict[str, Any] = {
-        "period_s": period_s,
-        "measure": name,
-        "unit": unit,
-        "limits": {_key(s.speed_kmh): s.minimum for s in picked},
-        "measure_from": origin,
-        "interpolated": at.point.interpolated,
-        "between_periods_s": (
-            [
-                at.point.lower_period_s(red.limits.periods_s),
-                at.point.upper_period_s(red.limits.periods_s),
-            ]
-            if at.point.interpolated
-            else None
-        ),
-        "p05": {_key(s.speed_kmh): s.p05 for s in picked},
-        "p16": {_key(s.speed_kmh): s.p16 for s in picked},
-        "median": {_key(s.speed_kmh): s.median for s in picked},
-        "fragility": {_key(s.speed_kmh): {"theta": s.theta, "beta": s.beta} for s in picked},
-        "n_records": {_key(s.speed_kmh): s.n_values for s in picked},
-        "governing_speed_kmh": {_key(s.speed_kmh): s.governing_speed_kmh for s in picked},
-        "governing_record": {
-            _key(s.speed_kmh): [res.records[r].id for r in s.governing_records] for s in picked
-        },
-        "bands": [_band_dict(b) for b in red.bands.bands],
-        "results": str(res.path),
-    }
-    return _jsonable(doc)
-
-
 @click.command("limits", epilog=LIMITS_EXAMPLE)
 @period_option
 @click.option(
@@ -830,24 +613,6 @@ def read_velocity_displacement(
             )
         out.append(np.asarray(values, dtype=np.float64) / 100.0)  # cm -> m
     return out[0], out[1]
-
-
-def stored_study(res: StudyResults) -> Any | None:
-    """The validated study stored in the results file (``study.config.Study``), or None.
-
-    Record sources are not opened (only the configuration is needed). Raises ConfigError (exit 2)
-    naming the results file when the stored text no longer validates.
-    """
-    if not res.study_yaml.strip():
-        return None
-    from railquake_cli.study.config import parse_study
-
-    return parse_study(
-        res.study_yaml,
-        file=f"{res.path}[study_yaml]",
-        base_dir=res.path.parent,
-        resolve_records=False,
-    )
 
 
 TRACK_TITLE_PREFIX = "railquake limit-state track-surface lateral acceleration"
@@ -1194,55 +959,9 @@ def track_command(
 # --- rq plot -------------------------------------------------------------------------------
 
 
-_DISTANCE_FIELDS = {
-    "epicentral": ("distance_epicentral_km", "Epicentral distance"),
-    "rupture": ("distance_rupture_km", "Rupture distance R$_{rup}$"),
-    "jb": ("distance_jb_km", "Joyner-Boore distance R$_{jb}$"),
-}
-
-
 def selection_chart_data(res: StudyResults) -> tuple[list[Any], str, Any]:
-    """Points (id, magnitude, distance), the distance's axis label and the cloud-chart bin edges
-    (magnitudes, distances [km]) of the study's first cloud-chart selection, if it has one."""
-    kind, bins = "epicentral", None
-    try:
-        study = stored_study(res)
-    except InputError as exc:
-        warn(f"the stored study configuration does not validate ({exc}); no selection bins drawn")
-        study = None
-    if study is not None:
-        from railquake_cli.records import selection as sel
-
-        for entry in study.config.records:
-            spec = entry.selection
-            if isinstance(spec, dict):
-                kind = str(spec.get("distance", "epicentral"))
-                bins = (
-                    spec.get("magnitude_edges", sel.DEFAULT_MAGNITUDE_EDGES),
-                    spec.get("distance_edges_km", sel.DEFAULT_DISTANCE_EDGES_KM),
-                )
-                break
-            if isinstance(spec, str):
-                for folder in (res.path.parent, Path.cwd()):
-                    if (folder / spec).is_file():
-                        try:
-                            chosen = sel.read_selection(folder / spec)
-                        except InputError:
-                            break
-                        kind = chosen.distance
-                        bins = (chosen.magnitude_edges, chosen.distance_edges_km)
-                        break
-                if bins is not None:
-                    break
-    field, label = _DISTANCE_FIELDS.get(kind, _DISTANCE_FIELDS["epicentral"])
-    points = [(r.id, r.magnitude, getattr(r, field, None)) for r in res.records]
-    if bins is None and not any(p[2] is not None for p in points):
-        for fld, lbl in _DISTANCE_FIELDS.values():  # no epicentral distances: try others
-            alt = [(r.id, r.magnitude, getattr(r, fld, None)) for r in res.records]
-            if any(p[2] is not None for p in alt):
-                points, label = alt, lbl
-                break
-    return points, label, bins
+    """:func:`railquake_cli.reduce.documents.selection_chart_data`, its warning printed."""
+    return _selection_chart_data(res, on_warning=warn)
 
 
 def _own_figures(folder: Path, names: list[str]) -> list[Path]:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import datetime as _dt
-import math
 import shlex
 import signal
 import sys
@@ -15,12 +14,12 @@ import click
 
 from railquake_cli.cli.output import info, json_option, print_json, print_table
 from railquake_cli.errors import InputError
+from railquake_cli.reduce.documents import status_data
 from railquake_cli.study.progress import Progress, format_duration, parse_duration
 from railquake_cli.study.results import (
     CASE_CENSORED,
     CASE_DONE,
     CASE_FAILED,
-    CASE_PENDING,
     CASE_UNSAFE_AT_ZERO,
     STATE_NAMES,
     CaseResult,
@@ -289,98 +288,11 @@ def run_command(
 # rq status
 
 
-def status_data(path: str | Path) -> dict[str, Any]:
-    """The content of ``rq status --json`` for a results file."""
-    import numpy as np
-
-    from railquake_cli import __version__
-    from railquake_cli.study.lock import is_locked
-    from railquake_cli.study.results import read_results
-
-    res = read_results(path)
-    counts = {s: res.count(s) for s in STATE_NAMES}
-    finished = res.state != CASE_PENDING
-    wall = res.wall_s[finished & np.isfinite(res.wall_s)]
-    running = is_locked(path)
-    elapsed = 0.0
-    now = _dt.datetime.now(_dt.timezone.utc)
-    for s in res.sessions:
-        start = _parse_time(s.started_at)
-        end = _parse_time(s.ended_at)
-        if end is None and s.status == "running" and running:
-            end = now
-        if start is not None and end is not None:
-            elapsed += max((end - start).total_seconds(), 0.0)
-    workers = max(res.sessions[-1].workers, 1) if res.sessions else 1
-    pending = counts[CASE_PENDING]
-    eta = float(wall.mean()) * pending / workers if wall.size and pending else 0.0
-    if pending and not wall.size:
-        eta = math.nan
-    failed = []
-    for (i, j, k), message in sorted(res.messages.items()):
-        if res.state[i, j, k] in (CASE_FAILED, CASE_UNSAFE_AT_ZERO):
-            failed.append(
-                {
-                    "record": res.records[i].id,
-                    "speed_kmh": float(res.speeds_kmh[j]),
-                    "period_s": float(res.periods_s[k]),
-                    "state": STATE_NAMES[int(res.state[i, j, k])],
-                    "message": message,
-                }
-            )
-    return {
-        "file": str(path),
-        "name": res.name,
-        "status": "running" if running else res.status,
-        "cases_total": res.cases_total,
-        "cases_done": counts[CASE_DONE],
-        "cases_failed": counts[CASE_FAILED],
-        "cases_censored": counts[CASE_CENSORED],
-        "cases_unsafe_at_zero": counts[CASE_UNSAFE_AT_ZERO],
-        "cases_pending": pending,
-        "records": len(res.records),
-        "speeds_kmh": res.speeds_kmh.tolist(),
-        "periods_s": res.periods_s.tolist(),
-        "config_sha256": res.config_sha256,
-        "version": res.rq_version,
-        "realizations": res.realizations,
-        "limit_modes": _limit_modes(res),
-        "reader_version": __version__,
-        "created_at": res.created_at,
-        "sessions": len(res.sessions),
-        "elapsed_s": elapsed,
-        "compute_s": float(wall.sum()),
-        "eta_s": eta,
-        "eta_workers": workers,
-        "failed": failed,
-    }
-
-
-def _parse_time(text: str) -> _dt.datetime | None:
-    if not text:
-        return None
-    try:
-        return _dt.datetime.fromisoformat(text)
-    except ValueError:
-        return None
-
-
 _STATUS_EPILOG = """\b
 Example:
   rq status out/example.h5
   rq status out/example.h5 --json
 """
-
-
-def _limit_modes(res: Any) -> dict[str, int]:
-    """How the criterion fired just above the limits of the finished cases: {mode: count}."""
-    import numpy as np
-
-    if res.limit_mode is None:
-        return {}
-    done = res.state == CASE_DONE
-    modes, counts = np.unique(res.limit_mode[done], return_counts=True)
-    return {str(m) or "unknown": int(n) for m, n in zip(modes, counts, strict=True)}
 
 
 @click.command("status", epilog=_STATUS_EPILOG)

@@ -16,6 +16,7 @@ import io
 import json
 import math
 import platform
+from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -238,7 +239,7 @@ def _bands(rank: dict[str, Any], red: StudyReduction) -> list[dict[str, Any]]:
 def _limits(res: StudyResults, red: StudyReduction) -> list[dict[str, Any]]:
     """``rq limits --period T --json`` at every studied period T (its error message where it
     refuses, e.g. no recommended bands)."""
-    from railquake_cli.cli.results_cmd import limits_document, limits_selection
+    from railquake_cli.reduce.documents import limits_document, limits_selection
 
     out = []
     for t in red.limits.periods_s:
@@ -318,12 +319,14 @@ def _limit_mode_table(res: StudyResults) -> dict[str, Any] | None:
     return {"periods": [float(t) for t in res.periods_s], "rows": rows}
 
 
-def _figures(res: StudyResults, red: StudyReduction) -> list[dict[str, Any]]:
+def _figures(
+    res: StudyResults, red: StudyReduction, on_warning: Callable[[str], None] | None = None
+) -> list[dict[str, Any]]:
     """The figures of ``rq plot`` as PNG data URIs."""
-    from railquake_cli.cli.results_cmd import selection_chart_data
     from railquake_cli.reduce import plots
+    from railquake_cli.reduce.documents import selection_chart_data
 
-    points, distance_label, bins = selection_chart_data(res)
+    points, distance_label, bins = selection_chart_data(res, on_warning=on_warning)
     subtitle = plots.study_caption(res.name, [r.source for r in res.records])
     out = []
     for name, fig in plots.build_figures(
@@ -350,6 +353,7 @@ def build_context(
     n_bootstrap: int = 2000,
     seed: int = 0,
     figures: bool = True,
+    on_warning: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:
     """Everything the page shows, from a results file read by ``load_results``.
 
@@ -360,8 +364,7 @@ def build_context(
     figures
         Draw and embed the figures of ``rq plot``.
     """
-    from railquake_cli.cli.results_cmd import rank_document, reduce_results
-    from railquake_cli.cli.run_cmd import status_data
+    from railquake_cli.reduce.documents import rank_document, reduce_results, status_data
     from railquake_cli.reduce.plots import study_caption
 
     red = reduce_results(res, max_bands=max_bands, n_bootstrap=n_bootstrap, seed=seed)
@@ -401,12 +404,12 @@ def build_context(
         "fragility": _fragility(red, limits, n_bootstrap, seed),
         "limit_modes": status.get("limit_modes") or {},
         "limit_mode_table": _limit_mode_table(res),
-        "figures": _figures(res, red) if figures else [],
+        "figures": _figures(res, red, on_warning) if figures else [],
     }
 
 
 def _jsonable(obj: Any) -> Any:
-    from railquake_cli.cli.output import _jsonable as to_plain
+    from railquake_cli.reduce.documents import jsonable as to_plain
 
     return to_plain(obj)
 
@@ -470,10 +473,17 @@ def write_report(
     n_bootstrap: int = 2000,
     seed: int = 0,
     figures: bool = True,
+    on_warning: Callable[[str], None] | None = None,
 ) -> tuple[Path, dict[str, Any]]:
-    """Build, render and write the page; returns its path and the context."""
+    """Build, render and write the page; returns its path and the context. ``on_warning``
+    receives what the reader should know but does not stop the page (the CLI prints it)."""
     context = build_context(
-        res, max_bands=max_bands, n_bootstrap=n_bootstrap, seed=seed, figures=figures
+        res,
+        max_bands=max_bands,
+        n_bootstrap=n_bootstrap,
+        seed=seed,
+        figures=figures,
+        on_warning=on_warning,
     )
     html = render_report(context)
     path = Path(output)

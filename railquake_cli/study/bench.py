@@ -205,17 +205,46 @@ def _reference_seconds(preroll_s: float) -> float:
     return float(sum(preroll_s + (m.npts - 1) * m.dt_s for m in metas))
 
 
-def bench_study(workers: int = 2, check_zero: bool = False, out_dir: str | None = None) -> dict:
-    """Run :data:`BENCH_STUDY` end to end with ``rq run``'s engine at ``workers`` processes;
-    return its wall time, cases per core-hour and the reference grid's estimated hours.
+def throughput(results_path: str | Path, wall_s: float, workers: int) -> dict[str, Any]:
+    """Study-throughput figures of a finished results file run in ``wall_s`` at ``workers``
+    processes: cases per core-hour, and the reference grid's estimated hours on ``workers``.
 
     The estimate scales the measured CPU seconds per simulated second (Σ case wall_s over
-    Σ (pre-roll + record duration) of the bench's cases) to the reference grid's 44 records ×
-    7 speeds × 10 periods, and divides by ``workers`` with the parallel efficiency measured in
-    the same run (Σ case wall_s / (workers · wall))."""
+    Σ (pre-roll + record duration) of the cases) to the reference grid's 44 records ×
+    7 speeds × 10 periods, and divides by ``workers`` with the parallel efficiency of the same
+    run (Σ case wall_s / (workers · wall))."""
+    from railquake_cli.study.results import read_results
+
+    res = read_results(results_path)
+    case_s = float(np.nansum(res.wall_s))
+    runs = float(np.nansum(res.n_evaluations))
+    n = res.cases_total
+    from railquake_cli.model.params import SolverParams
+
+    preroll = SolverParams().preroll_s  # the bench and reference studies keep the default
+    sim = sum(
+        (preroll + (m.npts - 1) * m.dt_s) * len(res.speeds_kmh) * len(res.periods_s)
+        for m in res.records
+    )
+    efficiency = case_s / (workers * wall_s) if wall_s > 0 else float("nan")
+    ref_cpu_s = case_s / sim * _reference_seconds(preroll) * REFERENCE_SPEEDS * REFERENCE_PERIODS
+    return {
+        "cases": n,
+        "wall_s": wall_s,
+        "workers": workers,
+        "cases_per_core_hour": n / (case_s / 3600.0),
+        "reference_grid_hours": ref_cpu_s / (workers * efficiency) / 3600.0,
+        "case_cpu_s_mean": case_s / n,
+        "runs_per_case": runs / n,
+        "parallel_efficiency": efficiency,
+    }
+
+
+def bench_study(workers: int = 2, check_zero: bool = False, out_dir: str | None = None) -> dict:
+    """Run :data:`BENCH_STUDY` end to end with ``rq run``'s engine at ``workers`` processes;
+    return :func:`throughput` of it."""
     from railquake_cli.study.config import load_study
     from railquake_cli.study.engine import RunOptions, run_study
-    from railquake_cli.study.results import read_results
 
     with tempfile.TemporaryDirectory(dir=out_dir) as tmp:
         path = Path(tmp) / "bench-study.yaml"
@@ -225,30 +254,10 @@ def bench_study(workers: int = 2, check_zero: bool = False, out_dir: str | None 
         t0 = time.perf_counter()
         run_study(study, out, RunOptions(workers=workers, fresh=True))
         wall = time.perf_counter() - t0
-        res = read_results(out)
-        case_s = float(np.nansum(res.wall_s))
-        runs = float(np.nansum(res.n_evaluations))
-        n = res.cases_total
-        preroll = study.params.solver.preroll_s
-        sim = 0.0
-        for meta in res.records:
-            sim += (
-                (preroll + (meta.npts - 1) * meta.dt_s) * len(res.speeds_kmh) * len(res.periods_s)
-            )
-    efficiency = case_s / (workers * wall) if wall > 0 else float("nan")
-    ref_cpu_s = case_s / sim * _reference_seconds(preroll) * REFERENCE_SPEEDS * REFERENCE_PERIODS
-    return {
-        "cases": n,
-        "wall_s": wall,
-        "workers": workers,
-        "cases_per_core_hour": n / (case_s / 3600.0),
-        "reference_grid_hours": ref_cpu_s / (workers * efficiency) / 3600.0,
-        "case_cpu_s_mean": case_s / n,
-        "runs_per_case": runs / n,
-        "parallel_efficiency": efficiency,
-        "check_zero": check_zero,
-        "machine": f"{platform.node()} {platform.processor() or platform.machine()}",
-    }
+        result = throughput(out, wall, workers)
+    result["check_zero"] = check_zero
+    result["machine"] = f"{platform.node()} {platform.processor() or platform.machine()}"
+    return result
 
 
 def writer_throughput(n_cases: int = 600, samples: int = 10_500, seed: int = 0) -> dict:

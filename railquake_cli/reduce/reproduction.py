@@ -1,0 +1,603 @@
+"""The reproduction of the reference study (Liu et al. 2021) from ``rq``'s results (issue 13).
+
+The reference grid (``configs/reference.yaml``: 44 far-field components × 7 speeds × 10 periods)
+takes longer than one working session on a 2-core machine, so ``make reproduce`` runs it in
+*period slices*, one study per bridge period (the cases are independent: a case's result does
+not depend on which other cases its study holds), exports each finished slice with
+``rq export --csv`` into ``docs/reproduction/cases/T<period>/`` (the per-case table: limits,
+the 15 measures at each limit state, states, record metadata), and reduces whatever slices are
+there. The reduced results quoted by docs/reproduction.md are computed here from those tables:
+
+- :func:`read_slices` merges the exported slices into one :class:`StudyResults` (the arrays the
+  reductions read; no histories or track records);
+- :func:`reduce_reproduction` writes the COV table with record-bootstrap intervals, the ranking
+  with ties and chances of ranking first, the recommended bands, the limit tables (the paper's
+  minimum over records and the median), the claims table and the figures.
+
+Each claim of the paper (its Sections 4–5 and numbered conclusions) is a statistic computed on
+the merged table, with a 90 % percentile interval from resampling the records (the same
+resamples for every claim, seeded), and a verdict: ``agree`` when the interval lies on the
+paper's side, ``disagree`` when it lies on the other, ``cannot tell`` when it straddles, or
+``not run yet`` when the periods the claim needs have no slice yet.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import re
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from railquake_cli.errors import InputError
+
+PERIOD_ORDER = (0.3, 0.9, 1.5, 0.1, 1.9, 0.5, 1.3, 0.7, 1.1, 1.7)
+"""The order ``make reproduce`` runs the slices in: one period per band of the paper first."""
+
+PAPER_BANDS = ((0.1, 0.5, "HI"), (0.5, 1.3, "PSD"), (1.3, 1.9, "PD"))
+"""The paper's Eq. (8)."""
+
+PAPER_WINNERS = {0.1: "HI", 0.3: "HI", 0.5: "HI", 0.7: "PD", 0.9: "PSD", 1.1: "PSD"}
+PAPER_WINNERS.update({1.3: "PD", 1.5: "PD", 1.7: "PD", 1.9: "PD"})
+"""The per-period best measure the paper's Section 4 and Figure 8 name."""
+
+SPECTRAL = ("SaT1", "SvT1", "SdT1", "PSA", "PSV", "PSD")
+"""The response-spectrum measures of the paper's "spectrum type" remark."""
+
+N_BOOT = 1000
+SEED = 20210401
+
+
+def slice_name(period_s: float) -> str:
+    return f"T{period_s:.1f}"
+
+
+def slice_study_text(reference_text: str, period_s: float) -> str:
+    """``configs/reference.yaml`` with its periods replaced by the one period of a slice."""
+    pattern = re.compile(r"^periods_s:.*$", re.MULTILINE)
+    if len(pattern.findall(reference_text)) != 1:
+        raise InputError("reference study: expected exactly one `periods_s:` line")
+    text = pattern.sub(f"periods_s: [{period_s:g}]", reference_text)
+    return re.sub(r"^name:.*$", f"name: reference-{slice_name(period_s)}", text, flags=re.M)
+
+
+# ------------------------------------------------------------------------------------------
+# reading the exported slices
+
+
+def _float(text: str) -> float:
+    return float(text) if text != "" else math.nan
+
+
+def _read_csv(path: Path) -> list[dict[str, str]]:
+    try:
+        with open(path, newline="", encoding="utf-8") as fh:
+            return list(csv.DictReader(fh))
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read ({exc.strerror or exc})") from None
+
+
+def read_slices(folder: str | Path) -> Any:
+    """Merge the exported slices under ``folder`` (``T*/cases.csv`` + ``records.csv``) into a
+    :class:`~railquake_cli.study.results.StudyResults` over their periods (sorted)."""
+    from railquake_cli.measures import MEASURE_NAMES, MEASURE_UNITS
+    from railquake_cli.records import RecordMeta
+    from railquake_cli.reduce.export import measure_column
+    from railquake_cli.study.results import STATE_NAMES, StudyResults
+
+    root = Path(folder)
+    slices = sorted(p for p in root.glob("T*") if (p / "cases.csv").is_file())
+    if not slices:
+        raise InputError(f"{root}: no exported slices (T*/cases.csv); run `make reproduce`")
+    rows: list[dict[str, str]] = []
+    for s in slices:
+        rows.extend(_read_csv(s / "cases.csv"))
+    rec_rows = _read_csv(slices[0] / "records.csv")
+    ids = [r["record"] for r in rec_rows]
+    speeds = sorted({float(r["speed_kmh"]) for r in rows})
+    periods = sorted({float(r["period_s"]) for r in rows})
+    shape = (len(ids), len(speeds), len(periods))
+    by_name = {v: int(k) for k, v in STATE_NAMES.items()}
+    state = np.zeros(shape, dtype=np.int8)
+    limit = np.full(shape, np.nan)
+    qp = np.full(shape, np.nan)
+    nev = np.zeros(shape, dtype=np.int16)
+    wall = np.full(shape, np.nan)
+    values = np.full((*shape, len(MEASURE_NAMES)), np.nan)
+    mode = np.full(shape, "", dtype=object)
+    cols = [measure_column(m, MEASURE_UNITS[m]) for m in MEASURE_NAMES]
+    index = {r: i for i, r in enumerate(ids)}
+    for r in rows:
+        try:
+            i = index[r["record"]]
+        except KeyError:
+            raise InputError(
+                f"{root}: record {r['record']} is not in {slices[0]}/records.csv"
+            ) from None
+        j = speeds.index(float(r["speed_kmh"]))
+        k = periods.index(float(r["period_s"]))
+        state[i, j, k] = by_name.get(r["state"], 0)
+        limit[i, j, k] = _float(r["limit_pga_g"])
+        qp[i, j, k] = _float(r["max_qp_at_limit"])
+        nev[i, j, k] = int(r["n_evaluations"] or 0)
+        wall[i, j, k] = _float(r["wall_s"])
+        values[i, j, k] = [_float(r[c]) for c in cols]
+        mode[i, j, k] = r.get("limit_mode", "")
+
+    def meta(r: dict[str, str]) -> Any:
+        def opt(name: str, kind: Callable[[str], Any]) -> Any:
+            v = r.get(name, "")
+            return kind(v) if v != "" else None
+
+        return RecordMeta(
+            id=r["record"],
+            source=r.get("source", ""),
+            dt_s=float(r["dt_s"]),
+            npts=int(r["npts"]),
+            rsn=opt("rsn", int),
+            event=opt("event", str),
+            year=opt("year", int),
+            magnitude=opt("magnitude", float),
+            distance_epicentral_km=opt("distance_epicentral_km", float),
+            distance_rupture_km=opt("distance_rupture_km", float),
+            distance_jb_km=opt("distance_jb_km", float),
+            vs30_mps=opt("vs30_mps", float),
+            fault_type=opt("fault_type", str),
+            station=opt("station", str),
+            component=opt("component", str),
+        )
+
+    return StudyResults(
+        path=root,
+        name="reference (period slices)",
+        records=[meta(r) for r in rec_rows],
+        record_pga_g=np.array([_float(r.get("record_pga_g", "")) for r in rec_rows]),
+        speeds_kmh=np.array(speeds),
+        periods_s=np.array(periods),
+        measures=tuple(MEASURE_NAMES),
+        units=dict(MEASURE_UNITS),
+        state=state,
+        limit_pga_g=limit,
+        max_qp_at_limit=qp,
+        measure_values=values,
+        n_evaluations=nev,
+        wall_s=wall,
+        messages={},
+        config_sha256="",
+        config_canonical="",
+        rq_version="",
+        study_yaml="",
+        status="complete" if np.all(state != 0) else "partial",
+        created_at="",
+        sessions=(),
+        format_version=0,
+        limit_mode=mode.astype(str),
+    )
+
+
+# ------------------------------------------------------------------------------------------
+# statistics with record-bootstrap intervals
+
+
+def _done_values(res: Any) -> NDArray[np.float64]:
+    """(n_rec, n_v, n_T, n_m) measure values of done cases, NaN elsewhere."""
+    from railquake_cli.study.results import CASE_DONE
+
+    v = np.array(res.measure_values, dtype=float)
+    v[res.state != CASE_DONE] = np.nan
+    return v
+
+
+def _cov(v: NDArray[np.float64]) -> NDArray[np.float64]:
+    """COV over the record axis (ddof 1), NaN where fewer than 2 values."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        n = np.sum(np.isfinite(v), axis=0)
+        mean = np.nanmean(v, axis=0)
+        sd = np.nanstd(v, axis=0, ddof=1)
+    out = sd / mean
+    out[n < 2] = np.nan
+    return out
+
+
+def _slope(x: NDArray[np.float64], y: NDArray[np.float64], axis: int) -> NDArray[np.float64]:
+    """Least-squares slope of y against x along ``axis`` (x broadcast)."""
+    y = np.moveaxis(y, axis, -1)
+    xm = x - x.mean()
+    return np.sum(xm * (y - y.mean(axis=-1, keepdims=True)), axis=-1) / np.sum(xm * xm)
+
+
+class Bootstrap:
+    """Point values and percentile intervals of statistics of the per-record values, from
+    ``n`` record resamples (seeded; the same resamples for every statistic)."""
+
+    def __init__(self, values: NDArray[np.float64], n: int = N_BOOT, seed: int = SEED) -> None:
+        self.values = values
+        rng = np.random.default_rng(seed)
+        n_rec = values.shape[0]
+        self.idx = rng.integers(0, n_rec, size=(n, n_rec))
+
+    def __call__(self, stat: Callable[..., Any], level: float = 0.90) -> dict[str, Any]:
+        import warnings
+
+        with np.errstate(invalid="ignore", divide="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            point = np.asarray(stat(self.values), dtype=float)
+            draws = np.array([np.asarray(stat(self.values[i]), dtype=float) for i in self.idx])
+            lo = np.nanpercentile(draws, 100 * (1 - level) / 2, axis=0)
+            hi = np.nanpercentile(draws, 100 * (1 + level) / 2, axis=0)
+        return {"value": point, "lo": lo, "hi": hi, "draws": draws}
+
+
+def _verdict(lo: float, hi: float, side: str, threshold: float = 0.0) -> str:
+    """``agree`` when [lo, hi] lies on the paper's side of ``threshold``, ``disagree`` when on
+    the other, ``cannot tell`` when it straddles it."""
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        return "cannot tell"
+    above = lo > threshold
+    below = hi < threshold
+    if side == ">":
+        return "agree" if above else "disagree" if below else "cannot tell"
+    return "agree" if below else "disagree" if above else "cannot tell"
+
+
+def _f(x: Any) -> float | None:
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def claims(res: Any, n_boot: int = N_BOOT, seed: int = SEED) -> list[dict[str, Any]]:
+    """Every quantitative or qualitative claim of the paper, rq's statistic for it with a 90 %
+    record-bootstrap interval, and the verdict (see the module docstring)."""
+    v = _done_values(res)
+    boot = Bootstrap(v, n_boot, seed)
+    speeds = np.asarray(res.speeds_kmh, dtype=float)
+    periods = np.round(np.asarray(res.periods_s, dtype=float), 6)
+    names = list(res.measures)
+    m_idx = {m: i for i, m in enumerate(names)}
+    have = set(periods.tolist())
+    out: list[dict[str, Any]] = []
+
+    def add(cid: str, claim: str, statistic: str, b: dict[str, Any] | None, verdict: str,
+            note: str = "", **extra: Any) -> None:  # fmt: skip
+        row: dict[str, Any] = {"id": cid, "claim": claim, "statistic": statistic}
+        if b is not None:
+            row.update(value=_f(b["value"]), ci90=[_f(b["lo"]), _f(b["hi"])])
+        row["verdict"] = verdict
+        if note:
+            row["note"] = note
+        row.update(extra)
+        out.append(row)
+
+    def need(ps: Sequence[float]) -> list[float]:
+        return [p for p in ps if round(p, 6) not in have]
+
+    def pk(ps: Sequence[float]) -> NDArray[np.int64]:
+        return np.array([int(np.nonzero(periods == round(p, 6))[0][0]) for p in ps])
+
+    # C1: dispersion grows with speed — mean over measures and periods of d COV / d speed
+    if speeds.size >= 2:
+        x = speeds / 100.0
+
+        def c1(w: NDArray[np.float64]) -> float:
+            c = _cov(w)  # (v, T, m)
+            return float(np.nanmean(_slope(x, c, axis=0)))
+
+        b = boot(c1)
+        per_m = _slope(x, _cov(v), axis=0)  # (T, m)
+        frac_up = float(np.nanmean(per_m > 0))
+        add("C1", "COV grows with train speed (conclusion 1)",
+            "mean slope of COV over speed [per 100 km/h], all measures and periods", b,
+            _verdict(float(b["lo"]), float(b["hi"]), ">"),
+            f"{100 * frac_up:.0f} % of the (measure, period) slopes are positive")  # fmt: skip
+    # C2: most COVs > 0.25, many > 0.5, some > 1.0
+    b = boot(lambda w: float(np.nanmean(_cov(w) > 0.25)))
+    add("C2a", "most COVs are greater than 0.25 (Section 4, conclusion 1)",
+        "fraction of the COVs (measure × speed × period) above 0.25", b,
+        _verdict(float(b["lo"]), float(b["hi"]), ">", 0.5))  # fmt: skip
+    b = boot(lambda w: float(np.nanmean(_cov(w) > 0.5)))
+    add("C2b", "many COVs are greater than 0.5, some above 1.0",
+        "fraction of the COVs above 0.5", b,
+        "agree" if float(b["lo"]) > 0.1 else "disagree" if float(b["hi"]) < 0.1 else "cannot tell",
+        "'many' read as more than 10 %; largest COV "
+        f"{np.nanmax(_cov(v)):.2f}")  # fmt: skip
+    # C3: HI best in 0.1–0.5 s; C6: the paper's bands (mean COV over speeds and the band)
+    for lo_p, hi_p, paper in PAPER_BANDS:
+        band = [p for p in (0.1, 0.3, 0.5, 0.7, 0.9, 1.1, 1.3, 1.5, 1.7, 1.9) if lo_p <= p <= hi_p]
+        cid = f"C6 {lo_p:g}–{hi_p:g} s"
+        claim = f"{paper} is the best measure for {lo_p:g}–{hi_p:g} s (Eq. 8, conclusion 3)"
+        got = [p for p in band if round(p, 6) in have]
+        if not got:
+            add(cid, claim, "chance that the paper's measure has the smallest mean COV", None,
+                "not run yet", f"needs T1 = {', '.join(f'{p:g}' for p in band)} s")  # fmt: skip
+            continue
+        ks = pk(got)
+
+        def best(w: NDArray[np.float64], ks: NDArray[np.int64] = ks) -> float:
+            c = np.nanmean(_cov(w)[:, ks, :], axis=(0, 1))
+            return float(np.nanargmin(c))
+
+        b = boot(best)
+        draws = b["draws"].astype(int)
+        p_paper = float(np.mean(draws == m_idx[paper]))
+        winner = names[int(b["value"])]
+        counts = np.bincount(draws, minlength=len(names)) / draws.size
+        top = sorted(((float(counts[i]), names[i]) for i in range(len(names))), reverse=True)[:3]
+        verdict = "agree" if winner == paper and p_paper >= 0.5 else (
+            "disagree" if p_paper < 0.05 else "cannot tell")  # fmt: skip
+        missing = need(band)
+        add(cid, claim, "chance that the paper's measure has the smallest mean COV (speeds × "
+            "periods of the band)", None, verdict if not missing else verdict + " (partial)",
+            ("periods not run yet: " + ", ".join(f"{p:g}" for p in missing)) if missing else "",
+            value=p_paper, rq_best=winner,
+            p_best={n: round(p, 3) for p, n in top})  # fmt: skip
+    # C6b: the per-period winners of the paper's Figure 8
+    for p in (0.1, 0.3, 0.5, 0.7, 0.9, 1.1, 1.3, 1.5, 1.7, 1.9):
+        paper = PAPER_WINNERS[p]
+        cid = f"C7 {p:g} s"
+        claim = f"{paper} ranks first at T1 = {p:g} s (Figure 8)"
+        if round(p, 6) not in have:
+            add(cid, claim, "chance of the smallest mean COV", None, "not run yet")
+            continue
+        k = int(pk([p])[0])
+        b = boot(lambda w, k=k: float(np.nanargmin(np.nanmean(_cov(w)[:, k, :], axis=0))))
+        draws = b["draws"].astype(int)
+        p_paper = float(np.mean(draws == m_idx[paper]))
+        winner = names[int(b["value"])]
+        p_win = float(np.mean(draws == int(b["value"])))
+        verdict = "agree" if winner == paper and p_paper >= 0.5 else (
+            "disagree" if p_paper < 0.05 else "cannot tell")  # fmt: skip
+        add(cid, claim, "chance that the paper's measure has the smallest mean COV", None,
+            verdict, value=p_paper, rq_best=winner, rq_best_p=p_win)  # fmt: skip
+    # C3b: HI's COV increases beyond 0.5 s
+    ps = [p for p in (0.5, 0.7, 0.9, 1.1, 1.3, 1.5, 1.7, 1.9) if round(p, 6) in have]
+    if len(ps) >= 2:
+        ks = pk(ps)
+        x = np.array(ps)
+        b = boot(lambda w: float(_slope(x, np.nanmean(_cov(w)[:, ks, m_idx["HI"]], axis=0), 0)))
+        add("C3", "HI's COV increases with the period beyond 0.5 s (conclusion 2)",
+            "slope of HI's mean COV over periods ≥ 0.5 s [per s]", b,
+            _verdict(float(b["lo"]), float(b["hi"]), ">"),
+            "periods: " + ", ".join(f"{p:g}" for p in ps))  # fmt: skip
+    else:
+        add(
+            "C3",
+            "HI's COV increases with the period beyond 0.5 s (conclusion 2)",
+            "slope of HI's mean COV over periods ≥ 0.5 s",
+            None,
+            "not run yet",
+        )
+    # C4: spectrum measures except PSA: COV decreases with period
+    ps = sorted(have)
+    if len(ps) >= 2:
+        x = np.array(ps)
+        ks = pk(ps)
+        for m in SPECTRAL:
+            mi = m_idx[m]
+            b = boot(lambda w, mi=mi: float(_slope(x, np.nanmean(_cov(w)[:, ks, mi], 0), 0)))
+            side = ">" if m == "PSA" else "<"
+            add(f"C4 {m}", f"{m}'s COV {'does not decrease' if m == 'PSA' else 'decreases'} "
+                "with the period (conclusion 2)", f"slope of {m}'s mean COV over the periods "
+                "run [per s]", b, _verdict(float(b["lo"]), float(b["hi"]), side))  # fmt: skip
+    # C5: SvT1 and PSD among the least variable at medium/long periods (T ≥ 0.7 s)
+    ps = [p for p in (0.7, 0.9, 1.1, 1.3, 1.5, 1.7, 1.9) if round(p, 6) in have]
+    for m in ("SvT1", "PSD"):
+        cid = f"C5 {m}"
+        claim = f"{m} has small variability in medium and long-period bridges (conclusion 2)"
+        if not ps:
+            add(cid, claim, "rank of the mean COV over T ≥ 0.7 s", None, "not run yet")
+            continue
+        ks = pk(ps)
+        mi = m_idx[m]
+
+        def rank(w: NDArray[np.float64], ks: NDArray[np.int64] = ks, mi: int = mi) -> float:
+            c = np.nanmean(_cov(w)[:, ks, :], axis=(0, 1))
+            return float(1 + np.sum(c < c[mi]))
+
+        b = boot(rank)
+        add(cid, claim, f"{m}'s rank among the 15 by mean COV over T1 ≥ 0.7 s (1 = best)", b,
+            "agree" if float(b["hi"]) <= 5 else "disagree" if float(b["lo"]) > 5 else
+            "cannot tell", "'small' read as among the best five; periods: "
+            + ", ".join(f"{p:g}" for p in ps))  # fmt: skip
+    # C8–C11: the limits (the paper's limit: the minimum over records; the median beside it)
+    out.extend(_limit_claims(v, speeds, periods, m_idx, boot))
+    return out
+
+
+def _limit_claims(
+    v: NDArray[np.float64],
+    speeds: NDArray[np.float64],
+    periods: NDArray[np.float64],
+    m_idx: dict[str, int],
+    boot: Bootstrap,
+) -> list[dict[str, Any]]:
+    out: list[dict[str, Any]] = []
+    have = set(periods.tolist())
+
+    def ks(ps: Sequence[float]) -> NDArray[np.int64]:
+        return np.array([int(np.nonzero(periods == round(p, 6))[0][0]) for p in ps])
+
+    def row(cid: str, claim: str, stat: str, b: dict[str, Any] | None, verdict: str,
+            note: str = "", **extra: Any) -> dict[str, Any]:  # fmt: skip
+        r: dict[str, Any] = {"id": cid, "claim": claim, "statistic": stat}
+        if b is not None:
+            r.update(value=_f(b["value"]), ci90=[_f(b["lo"]), _f(b["hi"])])
+        r["verdict"] = verdict
+        if note:
+            r["note"] = note
+        r.update(extra)
+        return r
+
+    x_v = speeds / 100.0
+    hi_ps = [p for p in (0.1, 0.3, 0.5) if round(p, 6) in have]
+    mi = m_idx["HI"]
+    for kind, fn in (("minimum", np.nanmin), ("median", np.nanmedian)):
+        if hi_ps:
+            k = ks(hi_ps)
+            b = boot(lambda w, k=k, fn=fn: float(np.nanmean(_slope(
+                x_v, np.log(fn(w[:, :, k, mi], axis=0)), 0))))  # fmt: skip
+            out.append(row(f"C8 HI speed ({kind})",
+                           "HI's limit decreases with train speed (conclusion 4)",
+                           f"slope of log({kind} HI limit over records) over speed, per 100 km/h, "
+                           "mean over T1 in 0.1–0.5 s", b,
+                           _verdict(float(b["lo"]), float(b["hi"]), "<")))  # fmt: skip
+        if len(hi_ps) >= 2:
+            k = ks(hi_ps)
+            x = np.array(hi_ps)
+            b = boot(lambda w, k=k, x=x, fn=fn: float(np.nanmean(_slope(
+                x, np.log(fn(w[:, :, k, mi], axis=0)), 1))))  # fmt: skip
+            out.append(row(f"C8 HI period ({kind})",
+                           "HI's limit increases with the period in 0.1–0.5 s (conclusion 4)",
+                           f"slope of log({kind} HI limit) over period [per s], mean over speeds",
+                           b, _verdict(float(b["lo"]), float(b["hi"]), ">"),
+                           "periods: " + ", ".join(f"{p:g}" for p in hi_ps)))  # fmt: skip
+        else:
+            out.append(row(f"C8 HI period ({kind})",
+                           "HI's limit increases with the period in 0.1–0.5 s (conclusion 4)",
+                           "slope over period", None, "not run yet"))  # fmt: skip
+        # PSD: rises with period to 1.1 s, then falls (0.5–1.3 s)
+        psd_ps = [p for p in (0.5, 0.7, 0.9, 1.1, 1.3) if round(p, 6) in have]
+        mp = m_idx["PSD"]
+        if len(psd_ps) >= 3:
+            k = ks(psd_ps)
+            x_p = np.array(psd_ps)
+            b = boot(lambda w, k=k, fn=fn, x_p=x_p, mp=mp: float(np.nanmedian(x_p[
+                np.argmax(fn(w[:, :, k, mp], axis=0), axis=1)])))  # fmt: skip
+            missing = [p for p in (0.5, 0.7, 0.9, 1.1, 1.3) if p not in psd_ps]
+            verdict = ("agree" if float(b["lo"]) >= 0.9 and float(b["hi"]) <= 1.3 else
+                       "disagree" if float(b["hi"]) < 0.9 or float(b["lo"]) > 1.3 else
+                       "cannot tell")  # fmt: skip
+            out.append(row(f"C9 PSD ({kind})",
+                           "PSD's limit rises with the period to 1.1 s, then falls (Section 5)",
+                           f"period of the largest {kind} PSD limit in 0.5–1.3 s, median over "
+                           "speeds [s]", b, verdict + (" (partial)" if missing else ""),
+                           ("periods not run yet: " + ", ".join(f"{p:g}" for p in missing))
+                           if missing else ""))  # fmt: skip
+        else:
+            out.append(row(f"C9 PSD ({kind})",
+                           "PSD's limit rises with the period to 1.1 s, then falls (Section 5)",
+                           "period of the largest PSD limit", None, "not run yet",
+                           "needs ≥ 3 of T1 = 0.5–1.3 s"))  # fmt: skip
+        # PD: independent of speed above 1.7 s (speeds below 400 km/h)
+        pd_ps = [p for p in (1.7, 1.9) if round(p, 6) in have]
+        md = m_idx["PD"]
+        sel = speeds < 400
+        if pd_ps and np.count_nonzero(sel) >= 2:
+            k = ks(pd_ps)
+            b = boot(lambda w, k=k, fn=fn, sel=sel, md=md: float(np.nanmean(
+                np.nanstd(fn(w[:, sel][:, :, k, md], axis=0), axis=0, ddof=1)
+                / np.nanmean(fn(w[:, sel][:, :, k, md], axis=0), axis=0))))  # fmt: skip
+            out.append(row(f"C10 PD ({kind})",
+                           "PD's limit is independent of speed above 1.7 s, below 400 km/h "
+                           "(Section 5)", f"COV over speeds 100–350 km/h of the {kind} PD limit, "
+                           "mean over T1 ≥ 1.7 s", b,
+                           "agree" if float(b["hi"]) < 0.10 else "disagree"
+                           if float(b["lo"]) > 0.10 else "cannot tell",
+                           "'independent' read as varying by less than 10 % (COV) over speeds"))  # fmt: skip
+        else:
+            out.append(row(f"C10 PD ({kind})",
+                           "PD's limit is independent of speed above 1.7 s (Section 5)",
+                           "COV over speeds of the PD limit", None, "not run yet"))  # fmt: skip
+    return out
+
+
+# ------------------------------------------------------------------------------------------
+# writing the reduced results
+
+
+def _write_csv(path: Path, header: Sequence[str], rows: Sequence[Sequence[Any]]) -> None:
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh, lineterminator="\n")
+        w.writerow(header)
+        for r in rows:
+            w.writerow(
+                ["" if x is None else (f"{x:.6g}" if isinstance(x, float) else x) for x in r]
+            )
+
+
+def _plain(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {str(k): _plain(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_plain(v) for v in x]
+    if isinstance(x, (np.floating, float)):
+        f = float(x)
+        return round(f, 6) if math.isfinite(f) else None
+    if isinstance(x, np.integer):
+        return int(x)
+    if isinstance(x, np.ndarray):
+        return _plain(x.tolist())
+    return x
+
+
+def reduce_reproduction(
+    res: Any, out_dir: str | Path, figures: bool = True, n_bootstrap: int = 2000, seed: int = 0
+) -> dict[str, Any]:
+    """Write the reduced results of the reproduction into ``out_dir``: ``cov.csv`` (COV with
+    the 90 % BCa interval of ``rq rank`` per speed, period and measure), ``ranking.json`` (the
+    ``rq rank --json`` document), ``limits.csv`` (per speed, period and measure: the paper's
+    limit — the minimum over records —, the 5 % and 50 % quantiles, records used),
+    ``claims.json`` / ``claims.csv`` and, with ``figures``, the figures under ``figures/``.
+    Returns the claims and the file names written."""
+    from railquake_cli.reduce.documents import rank_document, reduce_results
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    red = reduce_results(res, n_bootstrap=n_bootstrap, seed=seed)
+    rank = rank_document(res, red, 3)
+    (out / "ranking.json").write_text(json.dumps(_plain(rank), indent=1) + "\n")
+    rows = []
+    for m in res.measures:
+        for j, v in enumerate(res.speeds_kmh):
+            for k, t in enumerate(res.periods_s):
+                c = rank["cov"][m][j][k]
+                ci = rank.get("cov_ci90", {}).get(m, [[[None, None]]])[j][k]
+                rows.append([float(v), float(t), m, c, ci[0], ci[1]])
+    _write_csv(out / "cov.csv", ["speed_kmh", "period_s", "measure", "cov", "ci90_lo",
+                                 "ci90_hi"], rows)  # fmt: skip
+    v = _done_values(res)
+    lrows = []
+    for mi, m in enumerate(res.measures):
+        for j, sp in enumerate(res.speeds_kmh):
+            for k, t in enumerate(res.periods_s):
+                x = v[:, j, k, mi]
+                x = x[np.isfinite(x)]
+                if x.size == 0:
+                    lrows.append([float(sp), float(t), m, res.units[m], None, None, None, 0])
+                    continue
+                lrows.append([float(sp), float(t), m, res.units[m], float(x.min()),
+                              float(np.quantile(x, 0.05)), float(np.median(x)), int(x.size)])  # fmt: skip
+    _write_csv(out / "limits.csv", ["speed_kmh", "period_s", "measure", "unit",
+                                    "min_over_records", "q05", "median", "records"], lrows)  # fmt: skip
+    cl = claims(res)
+    (out / "claims.json").write_text(json.dumps(_plain(cl), indent=1, ensure_ascii=False) + "\n")
+    _write_csv(out / "claims.csv", ["id", "claim", "statistic", "value", "ci90_lo", "ci90_hi",
+                                    "verdict", "note"],
+               [[c["id"], c["claim"], c["statistic"], c.get("value"),
+                 (c.get("ci90") or [None, None])[0], (c.get("ci90") or [None, None])[1],
+                 c["verdict"], c.get("note", "")] for c in cl])  # fmt: skip
+    written = ["ranking.json", "cov.csv", "limits.csv", "claims.json", "claims.csv"]
+    if figures:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        from railquake_cli.reduce import plots
+        from railquake_cli.reduce.documents import selection_chart_data
+
+        fig_dir = out / "figures"
+        fig_dir.mkdir(exist_ok=True)
+        points, distance_label, bins = selection_chart_data(res)
+        caption = plots.study_caption("reference (period slices)", [r.source for r in res.records])
+        for name, fig in plots.build_figures(
+            red, points, bins, None, "reference", distance_label, caption
+        ):
+            fig.savefig(fig_dir / f"{name}.png", dpi=110)
+            plt.close(fig)
+            written.append(f"figures/{name}.png")
+    return {"claims": cl, "written": written}

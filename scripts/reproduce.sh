@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# `make reproduce`: the reference study (configs/reference.yaml: 44 far-field components ×
+# 7 speeds × 10 periods, 8 halvings) in period slices, each exported to
+# docs/reproduction/cases/T<period>/ when complete, then reduced into docs/reproduction/
+# (docs/reproduction.md). Resumable: a killed or time-limited slice continues where it stopped
+# (its results file is under out/reproduce/); a slice whose export is already in docs/ is
+# skipped unless FRESH=1. Options (environment): JOBS (workers, default 2), PERIODS (the slices
+# to run, default all ten in the order of PERIOD_ORDER), MAX_TIME (stop a slice after this long,
+# e.g. 50m; rerun to continue), FRESH=1 (recompute every slice).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+RQ=.venv/bin/rq
+PY=.venv/bin/python
+OUT=out/reproduce
+DOCS=docs/reproduction
+JOBS=${JOBS:-2}
+PERIODS=${PERIODS:-"0.3 0.9 1.5 0.1 1.9 0.5 1.3 0.7 1.1 1.7"}
+mkdir -p "$OUT" "$DOCS/cases"
+for T in $PERIODS; do
+  name=T$(printf '%.1f' "$T")
+  if [ -z "${FRESH:-}" ] && [ -f "$DOCS/cases/$name/cases.csv" ]; then
+    echo "reproduce: $name already exported ($DOCS/cases/$name); FRESH=1 recomputes it" >&2
+    continue
+  fi
+  "$PY" scripts/reproduce.py slice configs/reference.yaml "$T" > "$OUT/$name.yaml"
+  fresh=()
+  if [ -n "${FRESH:-}" ] && [ -f "$OUT/$name.h5" ]; then fresh=(--fresh); fi
+  "$RQ" run "$OUT/$name.yaml" -o "$OUT/$name.h5" -j "$JOBS" -q --log "$OUT/$name.log" \
+    ${MAX_TIME:+--max-time "$MAX_TIME"} "${fresh[@]}"
+  pending=$("$RQ" status "$OUT/$name.h5" --json | "$PY" -c 'import json,sys; print(json.load(sys.stdin)["cases_pending"])')
+  if [ "$pending" != "0" ]; then
+    echo "reproduce: $name stopped with $pending cases pending; run make reproduce again" >&2
+    exit 0
+  fi
+  "$RQ" export "$OUT/$name.h5" --csv "$DOCS/cases/$name" --force
+done
+"$PY" scripts/reproduce.py reduce "$DOCS"
+echo "reproduce: done; reduced results in $DOCS/, figures in $DOCS/figures/" >&2

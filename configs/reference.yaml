@@ -6,7 +6,8 @@
 # method (M 5.0–6.5 / 6.5–8.0 × epicentral distance 10–30 / 30–60 km, 27 per bin, no near-fault
 # records). This file uses the 44 horizontal components of the FEMA P695 far-field set that ship
 # with rq (22 recordings of 14 large shallow crustal earthquakes, M 6.5–7.6, rupture distance
-# 11–26 km, PGA > 0.2 g): bigger and closer events than most of the paper's, chosen for
+# 7–26 km, epicentral 9–98 km, component PGA 0.15–0.82 g): bigger events than most of the
+# paper's, chosen for
 # collapse assessment rather than spread. Its COVs and rankings are therefore not the paper's
 # numbers. To run the paper's selection on your own PEER download, see configs/peer-template.yaml.
 #

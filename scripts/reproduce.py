@@ -11,7 +11,12 @@ import json
 import sys
 from pathlib import Path
 
-from railquake_cli.reduce.reproduction import read_slices, reduce_reproduction, slice_study_text
+from railquake_cli.reduce.reproduction import (
+    read_slices,
+    reduce_reproduction,
+    slice_study_text,
+    update_document,
+)
 
 
 def main(argv: list[str]) -> int:
@@ -22,6 +27,9 @@ def main(argv: list[str]) -> int:
         root = Path(argv[1])
         res = read_slices(root / "cases")
         done = reduce_reproduction(res, root)
+        doc = root.parent / "reproduction.md"
+        if doc.is_file():
+            update_document(doc, done["claims"])
         verdicts: dict[str, int] = {}
         for c in done["claims"]:
             verdicts[c["verdict"]] = verdicts.get(c["verdict"], 0) + 1

@@ -29,9 +29,11 @@ TWIN_RTOL = 1e-9
 
 # the committed behaviour without stops (before the stop was built): max Q/P, max ΔP/P0 and max
 # |H| of standard_case(cars=2, window_duration_s=1.0) at 0.3 g, written bit for bit by the numba
-# kernel on the development VM (2026-12-15); kept to 1e-12 (a CPU may vectorise differently)
+# kernel on the development VM (2026-12-15, fixed-point force iteration); kept to 1e-9: the
+# row-major modal projection of the lateral loads (issue 12) changed a summation order, which
+# moved these by 2e-11 (a CPU may vectorise differently too)
 COMMITTED_NO_STOP = (0.2890008889473494, 0.4050975398259549, 25219.003615364232)
-COMMITTED_RTOL = 1e-12
+COMMITTED_RTOL = 1e-9
 
 
 def test_default_is_no_bump_stop():
@@ -176,11 +178,19 @@ def test_a_stop_never_reached_changes_nothing_bit_for_bit():
 
 
 def test_no_stop_reproduces_the_committed_behaviour():
-    r = standard_case("numba", cars=2, window_duration_s=1.0).run(
-        0.3, stop_on_exceed=False, histories=True
-    )
+    # the committed values were computed with the plain fixed-point force iteration; the
+    # default modified-Newton iteration converges to the same forces within the 1 N tolerance
+    import dataclasses
+
+    case = standard_case("numba", cars=2, window_duration_s=1.0)
+    newton = case.run(0.3, stop_on_exceed=False, histories=True)
+    sol = dataclasses.replace(case.params.solver, iteration="fixed_point")
+    case.params = dataclasses.replace(case.params, solver=sol)
+    r = case.run(0.3, stop_on_exceed=False, histories=True)
     got = (r.max_qp, r.max_unloading, r.max_wheelset_lateral_N)
     np.testing.assert_allclose(got, COMMITTED_NO_STOP, rtol=COMMITTED_RTOL, atol=0.0)
+    got_newton = (newton.max_qp, newton.max_unloading, newton.max_wheelset_lateral_N)
+    np.testing.assert_allclose(got_newton, COMMITTED_NO_STOP, rtol=2e-5, atol=0.0)
 
 
 def _with_stop(case, clearance_m, stiffness_Npm, kernel):

@@ -141,3 +141,12 @@ def test_committed_reduction_matches_the_committed_slices(tmp_path):
     for name in ("cov.csv", "limits.csv", "claims.csv"):
         assert _csv(DOCS / name) == _csv(tmp_path / name), name
     assert (DOCS / "figures" / "cov.png").is_file()
+
+
+@pytest.mark.skipif(not (DOCS / "claims.json").is_file(), reason="no committed reproduction")
+def test_the_documents_claims_table_is_the_committed_claims():
+    from railquake_cli.reduce.reproduction import CLAIMS_BEGIN, CLAIMS_END, claims_markdown
+
+    text = (ROOT / "docs" / "reproduction.md").read_text(encoding="utf-8")
+    table = text.split(CLAIMS_BEGIN, 1)[1].split(CLAIMS_END, 1)[0].strip()
+    assert table == claims_markdown(json.loads((DOCS / "claims.json").read_text()))

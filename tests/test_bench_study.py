@@ -8,6 +8,8 @@ import pytest
 
 pytest.importorskip("railquake_cli.model.run")
 
+from studies import run_study_text  # noqa: E402
+
 from railquake_cli.study.bench import (  # noqa: E402
     BENCH_STUDY,
     REFERENCE_PERIODS,
@@ -37,12 +39,8 @@ window:
 
 def test_throughput_matches_a_hand_computation(tmp_path):
     from railquake_cli.records import open_source
-    from railquake_cli.study.config import load_study
-    from railquake_cli.study.engine import run_study
 
-    (tmp_path / "t.yaml").write_text(TINY)
-    out = tmp_path / "t.h5"
-    run_study(load_study(tmp_path / "t.yaml"), out)
+    out = run_study_text(tmp_path, TINY, "t")
     res = read_results(out)
     wall = 7.0
     got = throughput(out, wall, 2)

@@ -14,6 +14,8 @@ import pytest
 
 pytest.importorskip("railquake_cli.model.run")
 
+from studies import run_study_text  # noqa: E402
+
 from railquake_cli.reduce.reproduction import (  # noqa: E402
     claims,
     read_slices,
@@ -46,17 +48,10 @@ window:
 
 @pytest.fixture(scope="module")
 def tiny(tmp_path_factory):
-    from railquake_cli.study.config import load_study
-    from railquake_cli.study.engine import run_study
-
     folder = tmp_path_factory.mktemp("reproduce")
-    whole = folder / "whole.yaml"
-    whole.write_text(TINY)
-    run_study(load_study(whole), folder / "whole.h5")
+    run_study_text(folder, TINY, "whole", min_done=4)
     for t in (0.3, 0.5):
-        y = folder / f"T{t:.1f}.yaml"
-        y.write_text(slice_study_text(TINY, t))
-        run_study(load_study(y), folder / f"T{t:.1f}.h5")
+        run_study_text(folder, slice_study_text(TINY, t), f"T{t:.1f}")
     return folder
 
 

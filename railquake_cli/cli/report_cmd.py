@@ -6,7 +6,12 @@ import click
 
 from railquake_cli.cli.outpath import force_option, guard_output
 from railquake_cli.cli.output import info, json_option, print_json, warn
-from railquake_cli.cli.results_cmd import load_results, max_bands_option
+from railquake_cli.cli.results_cmd import (
+    bootstrap_option,
+    load_results,
+    max_bands_option,
+    seed_option,
+)
 
 REPORT_EXAMPLE = (
     "\b\nExample:\n  rq report out/example.h5 -o out/example-report.html\n"
@@ -25,25 +30,11 @@ REPORT_EXAMPLE = (
     help="The HTML page to write.",
 )
 @max_bands_option
-@click.option(
-    "--bootstrap",
-    "n_bootstrap",
-    type=click.IntRange(min=0, max=100_000),
-    default=2000,
-    show_default=True,
-    metavar="N",
-    help="Record resamples for the 90 % COV intervals, the chance of ranking first, the ties "
-    "and the derailment-probability intervals (0: none); as `rq rank`.",
+@bootstrap_option(
+    "Record resamples for the 90 % COV intervals, the chance of ranking first, the ties "
+    "and the derailment-probability intervals (0: none); as `rq rank`."
 )
-@click.option(
-    "--seed",
-    "seed",
-    type=click.IntRange(min=0),
-    default=0,
-    show_default=True,
-    metavar="S",
-    help="Seed of the resampling (the same seed gives the same numbers as `rq rank`).",
-)
+@seed_option("Seed of the resampling (the same seed gives the same numbers as `rq rank`).")
 @click.option("--no-figures", is_flag=True, help="Leave the figures out (a smaller page).")
 @force_option
 @json_option

@@ -100,6 +100,32 @@ def _warn_about_cases(res: StudyResults) -> None:
         warn(f"{res.path}: no case ended in a limit; there is nothing to reduce")
 
 
+def bootstrap_option(help_text: str) -> Any:
+    """``--bootstrap N``: record resamples (rq rank, rq report)."""
+    return click.option(
+        "--bootstrap",
+        "n_bootstrap",
+        type=click.IntRange(min=0, max=100_000),
+        default=2000,
+        show_default=True,
+        metavar="N",
+        help=help_text,
+    )
+
+
+def seed_option(help_text: str) -> Any:
+    """``--seed S``: the resampling's seed (rq rank, rq report)."""
+    return click.option(
+        "--seed",
+        "seed",
+        type=click.IntRange(min=0),
+        default=0,
+        show_default=True,
+        metavar="S",
+        help=help_text,
+    )
+
+
 def _finite_positive(name: str):
     def check(ctx: click.Context, param: click.Parameter, value: float | None) -> float | None:
         if value is None:
@@ -161,25 +187,11 @@ max_bands_option = click.option(
     help="Only this studied speed [km/h] (rankings and bands then use it alone).",
 )
 @max_bands_option
-@click.option(
-    "--bootstrap",
-    "n_bootstrap",
-    type=click.IntRange(min=0, max=100_000),
-    default=2000,
-    show_default=True,
-    metavar="N",
-    help="Record resamples for the 90 % COV intervals, the chance of ranking first and the ties "
-    "(0: none).",
+@bootstrap_option(
+    "Record resamples for the 90 % COV intervals, the chance of ranking first and the ties "
+    "(0: none)."
 )
-@click.option(
-    "--seed",
-    "seed",
-    type=click.IntRange(min=0),
-    default=0,
-    show_default=True,
-    metavar="S",
-    help="Seed of the resampling (the same seed gives the same intervals).",
-)
+@seed_option("Seed of the resampling (the same seed gives the same intervals).")
 @json_option
 @csv_option
 def rank_command(

@@ -250,6 +250,27 @@ def _f(x: Any) -> float | None:
     return x if math.isfinite(x) else None
 
 
+def _claim_row(
+    cid: str,
+    claim: str,
+    statistic: str,
+    b: dict[str, Any] | None,
+    verdict: str,
+    note: str = "",
+    **extra: Any,
+) -> dict[str, Any]:
+    """One row of the claims table: the statistic's value and 90 % interval from the bootstrap
+    result ``b`` (none: not computed), the verdict, a note and any extra fields."""
+    row: dict[str, Any] = {"id": cid, "claim": claim, "statistic": statistic}
+    if b is not None:
+        row.update(value=_f(b["value"]), ci90=[_f(b["lo"]), _f(b["hi"])])
+    row["verdict"] = verdict
+    if note:
+        row["note"] = note
+    row.update(extra)
+    return row
+
+
 def claims(res: Any, n_boot: int = N_BOOT, seed: int = SEED) -> list[dict[str, Any]]:
     """Every quantitative or qualitative claim of the paper, rq's statistic for it with a 90 %
     record-bootstrap interval, and the verdict (see the module docstring)."""
@@ -262,16 +283,8 @@ def claims(res: Any, n_boot: int = N_BOOT, seed: int = SEED) -> list[dict[str, A
     have = set(periods.tolist())
     out: list[dict[str, Any]] = []
 
-    def add(cid: str, claim: str, statistic: str, b: dict[str, Any] | None, verdict: str,
-            note: str = "", **extra: Any) -> None:  # fmt: skip
-        row: dict[str, Any] = {"id": cid, "claim": claim, "statistic": statistic}
-        if b is not None:
-            row.update(value=_f(b["value"]), ci90=[_f(b["lo"]), _f(b["hi"])])
-        row["verdict"] = verdict
-        if note:
-            row["note"] = note
-        row.update(extra)
-        out.append(row)
+    def add(*args: Any, **kwargs: Any) -> None:
+        out.append(_claim_row(*args, **kwargs))
 
     def need(ps: Sequence[float]) -> list[float]:
         return [p for p in ps if round(p, 6) not in have]
@@ -421,17 +434,6 @@ def _limit_claims(
     def ks(ps: Sequence[float]) -> NDArray[np.int64]:
         return np.array([int(np.nonzero(periods == round(p, 6))[0][0]) for p in ps])
 
-    def row(cid: str, claim: str, stat: str, b: dict[str, Any] | None, verdict: str,
-            note: str = "", **extra: Any) -> dict[str, Any]:  # fmt: skip
-        r: dict[str, Any] = {"id": cid, "claim": claim, "statistic": stat}
-        if b is not None:
-            r.update(value=_f(b["value"]), ci90=[_f(b["lo"]), _f(b["hi"])])
-        r["verdict"] = verdict
-        if note:
-            r["note"] = note
-        r.update(extra)
-        return r
-
     x_v = speeds / 100.0
     hi_ps = [p for p in (0.1, 0.3, 0.5) if round(p, 6) in have]
     mi = m_idx["HI"]
@@ -440,7 +442,7 @@ def _limit_claims(
             k = ks(hi_ps)
             b = boot(lambda w, k=k, fn=fn: float(np.nanmean(_slope(
                 x_v, np.log(fn(w[:, :, k, mi], axis=0)), 0))))  # fmt: skip
-            out.append(row(f"C8 HI speed ({kind})",
+            out.append(_claim_row(f"C8 HI speed ({kind})",
                            "HI's limit decreases with train speed (conclusion 4)",
                            f"slope of log({kind} HI limit over records) over speed, per 100 km/h, "
                            "mean over T1 in 0.1–0.5 s", b,
@@ -450,13 +452,13 @@ def _limit_claims(
             x = np.array(hi_ps)
             b = boot(lambda w, k=k, x=x, fn=fn: float(np.nanmean(_slope(
                 x, np.log(fn(w[:, :, k, mi], axis=0)), 1))))  # fmt: skip
-            out.append(row(f"C8 HI period ({kind})",
+            out.append(_claim_row(f"C8 HI period ({kind})",
                            "HI's limit increases with the period in 0.1–0.5 s (conclusion 4)",
                            f"slope of log({kind} HI limit) over period [per s], mean over speeds",
                            b, _verdict(float(b["lo"]), float(b["hi"]), ">"),
                            "periods: " + ", ".join(f"{p:g}" for p in hi_ps)))  # fmt: skip
         else:
-            out.append(row(f"C8 HI period ({kind})",
+            out.append(_claim_row(f"C8 HI period ({kind})",
                            "HI's limit increases with the period in 0.1–0.5 s (conclusion 4)",
                            "slope over period", None, "not run yet"))  # fmt: skip
         # PSD: rises with period to 1.1 s, then falls (0.5–1.3 s)
@@ -471,14 +473,14 @@ def _limit_claims(
             verdict = ("agree" if float(b["lo"]) >= 0.9 and float(b["hi"]) <= 1.3 else
                        "disagree" if float(b["hi"]) < 0.9 or float(b["lo"]) > 1.3 else
                        "cannot tell")  # fmt: skip
-            out.append(row(f"C9 PSD ({kind})",
+            out.append(_claim_row(f"C9 PSD ({kind})",
                            "PSD's limit rises with the period to 1.1 s, then falls (Section 5)",
                            f"period of the largest {kind} PSD limit in 0.5–1.3 s, median over "
                            "speeds [s]", b, verdict + (" (partial)" if missing else ""),
                            ("periods not run yet: " + ", ".join(f"{p:g}" for p in missing))
                            if missing else ""))  # fmt: skip
         else:
-            out.append(row(f"C9 PSD ({kind})",
+            out.append(_claim_row(f"C9 PSD ({kind})",
                            "PSD's limit rises with the period to 1.1 s, then falls (Section 5)",
                            "period of the largest PSD limit", None, "not run yet",
                            "needs ≥ 3 of T1 = 0.5–1.3 s"))  # fmt: skip
@@ -491,7 +493,7 @@ def _limit_claims(
             b = boot(lambda w, k=k, fn=fn, sel=sel, md=md: float(np.nanmean(
                 np.nanstd(fn(w[:, sel][:, :, k, md], axis=0), axis=0, ddof=1)
                 / np.nanmean(fn(w[:, sel][:, :, k, md], axis=0), axis=0))))  # fmt: skip
-            out.append(row(f"C10 PD ({kind})",
+            out.append(_claim_row(f"C10 PD ({kind})",
                            "PD's limit is independent of speed above 1.7 s, below 400 km/h "
                            "(Section 5)", f"COV over speeds 100–350 km/h of the {kind} PD limit, "
                            "mean over T1 ≥ 1.7 s", b,
@@ -499,7 +501,7 @@ def _limit_claims(
                            if float(b["lo"]) > 0.10 else "cannot tell",
                            "'independent' read as varying by less than 10 % (COV) over speeds"))  # fmt: skip
         else:
-            out.append(row(f"C10 PD ({kind})",
+            out.append(_claim_row(f"C10 PD ({kind})",
                            "PD's limit is independent of speed above 1.7 s (Section 5)",
                            "COV over speeds of the PD limit", None, "not run yet"))  # fmt: skip
     return out

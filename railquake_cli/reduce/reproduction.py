@@ -536,6 +536,52 @@ def _plain(x: Any) -> Any:
     return x
 
 
+def paper_limits_figure(res: Any, subtitle: str = "") -> Any:
+    """The analogue of the paper's Figure 9: the limits of the paper's measures (HI on
+    0.1–0.5 s, PSD on 0.5–1.3 s, PD on 1.3–1.9 s; Eq. 8) against the period, one line per
+    speed — the minimum over records (the paper's limit, solid) and the median (dotted)."""
+    from matplotlib.figure import Figure
+
+    v = _done_values(res)
+    periods = np.asarray(res.periods_s, dtype=float)
+    fig = Figure(figsize=(13.0, 4.2), layout="constrained")
+    axes = fig.subplots(1, 3)
+    colors = [f"C{i}" for i in range(len(res.speeds_kmh))]
+    for ax, (lo, hi, m) in zip(axes, PAPER_BANDS, strict=True):
+        mi = list(res.measures).index(m)
+        ks = np.nonzero((periods >= lo - 1e-9) & (periods <= hi + 1e-9))[0]
+        for j, sp in enumerate(res.speeds_kmh):
+            x = v[:, j, ks, mi]
+            with np.errstate(invalid="ignore"), _warnings_off():
+                mins = np.nanmin(x, axis=0) if x.size else np.zeros(0)
+                meds = np.nanmedian(x, axis=0) if x.size else np.zeros(0)
+            ax.plot(periods[ks], mins, "o-", color=colors[j], label=f"{sp:g} km/h")
+            ax.plot(periods[ks], meds, "x:", color=colors[j], alpha=0.7)
+        ax.set_title(f"{lo:g}–{hi:g} s: {m}")
+        ax.set_xlabel("Bridge period T$_1$ [s]")
+        ax.set_ylabel(f"{m} limit [{res.units[m]}]")
+        ax.set_xlim(lo - 0.05, hi + 0.05)
+        ax.grid(alpha=0.3)
+        if not ks.size:
+            ax.text(0.5, 0.5, "not run yet", transform=ax.transAxes, ha="center", va="center")
+    axes[0].legend(title="speed", fontsize=8)
+    title = "Limits of the paper's measures (Eq. 8): minimum over records (solid), median (dotted)"
+    fig.suptitle(f"{title}\n{subtitle}" if subtitle else title, fontsize=10)
+    return fig
+
+
+class _warnings_off:
+    def __enter__(self) -> None:
+        import warnings
+
+        self._ctx = warnings.catch_warnings()
+        self._ctx.__enter__()
+        warnings.simplefilter("ignore", RuntimeWarning)
+
+    def __exit__(self, *exc: Any) -> None:
+        self._ctx.__exit__(None, None, None)
+
+
 def reduce_reproduction(
     res: Any, out_dir: str | Path, figures: bool = True, n_bootstrap: int = 2000, seed: int = 0
 ) -> dict[str, Any]:
@@ -602,6 +648,10 @@ def reduce_reproduction(
             fig.savefig(fig_dir / f"{name}.png", dpi=110)
             plt.close(fig)
             written.append(f"figures/{name}.png")
+        fig = paper_limits_figure(res, caption)
+        fig.savefig(fig_dir / "paper-limits.png", dpi=110)
+        plt.close(fig)
+        written.append("figures/paper-limits.png")
     return {"claims": cl, "written": written}
 
 

@@ -27,3 +27,17 @@ def test_reference_is_the_papers_grid_on_the_far_field_set():
 def test_peer_template_is_a_valid_schema():
     study = load_study(CONFIGS / "peer-template.yaml", resolve_records=False)
     assert study.config.records[0].source.startswith("peer:")
+
+
+def test_reproduction_sensitivity_runs_keep_the_reference_method():
+    ref = load_study(CONFIGS / "reference.yaml")
+    assert ref.config.search.check_zero is False  # docs/performance.md: limits unchanged
+    near = load_study(CONFIGS / "reproduce-nearfield.yaml")
+    assert near.shape == (28, 3, 10) and near.periods_s == ref.periods_s
+    real = load_study(CONFIGS / "reproduce-realizations.yaml")
+    assert real.config.search.realizations == 3 and real.n_cases == 110
+    for study in (near, real):
+        assert study.params == ref.params  # the same model, criterion and solver
+        assert study.config.search.steps == ref.config.search.steps
+        assert study.config.search.pga_max_g == ref.config.search.pga_max_g
+        assert study.config.window == ref.config.window

@@ -156,7 +156,8 @@ def cov_figure(red: StudyReduction, subtitle: str = "") -> Any:
     n_t = len(cov.periods_s)
     ncols = min(5, n_t)
     nrows = math.ceil(n_t / ncols)
-    fig = _figure(3.0 * ncols + 1.0, 2.6 * nrows + 1.2)
+    # at least 8 in wide: the 15-entry legend (8 per row) must fit under one or two panels
+    fig = _figure(max(3.0 * ncols + 1.0, 8.0), 2.6 * nrows + 1.2)
     axes = fig.subplots(nrows, ncols, squeeze=False, sharex=True, sharey=True)
     for k in range(nrows * ncols):
         ax = axes[k // ncols][k % ncols]

@@ -46,6 +46,9 @@ PAPER_WINNERS = {0.1: "HI", 0.3: "HI", 0.5: "HI", 0.7: "PD", 0.9: "PSD", 1.1: "P
 PAPER_WINNERS.update({1.3: "PD", 1.5: "PD", 1.7: "PD", 1.9: "PD"})
 """The per-period best measure the paper's Section 4 and Figure 8 name."""
 
+PAPER_BINS = ((5.0, 6.5, 8.0), (10.0, 30.0, 60.0))
+"""The paper's cloud-chart bins: magnitude and epicentral distance [km] edges (Section 3)."""
+
 SPECTRAL = ("SaT1", "SvT1", "SdT1", "PSA", "PSV", "PSD")
 """The response-spectrum measures of the paper's "spectrum type" remark."""
 
@@ -307,6 +310,16 @@ def claims(res: Any, n_boot: int = N_BOOT, seed: int = SEED) -> list[dict[str, A
             "mean slope of COV over speed [per 100 km/h], all measures and periods", b,
             _verdict(float(b["lo"]), float(b["hi"]), ">"),
             f"{100 * frac_up:.0f} % of the (measure, period) slopes are positive")  # fmt: skip
+        sel = speeds < 400
+        if speeds.size > np.count_nonzero(sel) >= 2:
+            # without the top speed, where the train comes close to Q/P = 0.8 on the quiet
+            # track (docs/reproduction.md): is the growth the earthquake's or the track's?
+            xs = x[sel]
+            b = boot(lambda w: float(np.nanmean(_slope(xs, _cov(w[:, sel]), axis=0))))
+            add("C1b", "COV grows with train speed, below 400 km/h",
+                "the same slope over the speeds below 400 km/h", b,
+                _verdict(float(b["lo"]), float(b["hi"]), ">"),
+                "at 400 km/h the train nears or exceeds Q/P = 0.8 without earthquake")  # fmt: skip
     # C2: most COVs > 0.25, many > 0.5, some > 1.0
     b = boot(lambda w: float(np.nanmean(_cov(w) > 0.25)))
     add("C2a", "most COVs are greater than 0.25 (Section 4, conclusion 1)",
@@ -597,6 +610,7 @@ def reduce_reproduction(
     out.mkdir(parents=True, exist_ok=True)
     red = reduce_results(res, n_bootstrap=n_bootstrap, seed=seed)
     rank = rank_document(res, red, 3)
+    rank["results"] = "the merged period slices (cases/T*/)"  # not a machine's path
     (out / "ranking.json").write_text(json.dumps(_plain(rank), indent=1) + "\n")
     rows = []
     for m in res.measures:
@@ -640,7 +654,8 @@ def reduce_reproduction(
 
         fig_dir = out / "figures"
         fig_dir.mkdir(exist_ok=True)
-        points, distance_label, bins = selection_chart_data(res)
+        points, distance_label, _ = selection_chart_data(res)
+        bins = PAPER_BINS  # the paper's cloud chart (its Fig. 5), to show what the set covers
         caption = plots.study_caption("reference (period slices)", [r.source for r in res.records])
         for name, fig in plots.build_figures(
             red, points, bins, None, "reference", distance_label, caption

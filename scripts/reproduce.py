@@ -29,7 +29,7 @@ def main(argv: list[str]) -> int:
         done = reduce_reproduction(res, root)
         doc = root.parent / "reproduction.md"
         if doc.is_file():
-            update_document(doc, done["claims"])
+            update_document(doc, done["claims"], done["subsets"])
         verdicts: dict[str, int] = {}
         for c in done["claims"]:
             verdicts[c["verdict"]] = verdicts.get(c["verdict"], 0) + 1

@@ -129,7 +129,7 @@ def test_committed_reduction_matches_the_committed_slices(tmp_path):
     committed slices docs/reproduction/cases/T*/ (make reproduce's reduction step)."""
     res = read_slices(DOCS / "cases")
     reduce_reproduction(res, tmp_path, figures=False)
-    for name in ("claims.json", "ranking.json"):
+    for name in ("claims.json", "ranking.json", "subsets.json"):
         _numbers_equal(
             json.loads((DOCS / name).read_text()), json.loads((tmp_path / name).read_text()), name
         )
@@ -145,3 +145,7 @@ def test_the_documents_claims_table_is_the_committed_claims():
     text = (ROOT / "docs" / "reproduction.md").read_text(encoding="utf-8")
     table = text.split(CLAIMS_BEGIN, 1)[1].split(CLAIMS_END, 1)[0].strip()
     assert table == claims_markdown(json.loads((DOCS / "claims.json").read_text()))
+    from railquake_cli.reduce.reproduction import SUBSETS_BEGIN, SUBSETS_END, subsets_markdown
+
+    table = text.split(SUBSETS_BEGIN, 1)[1].split(SUBSETS_END, 1)[0].strip()
+    assert table == subsets_markdown(json.loads((DOCS / "subsets.json").read_text()))

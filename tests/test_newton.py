@@ -91,3 +91,27 @@ def test_iteration_setting_is_validated():
 
     with pytest.raises(ParameterError, match="solver.iteration"):
         SolverParams(iteration="broyden").validate()
+
+
+def test_files_from_before_the_newton_iteration_can_be_resumed(tmp_path, runner):
+    """A study that asks for solver.iteration: fixed_point hashes as results files written
+    before the setting existed (their scheme); the default study is refused with a hint."""
+    from studies import run_study_text, tiny_study
+
+    from railquake_cli.cli.main import cli
+    from railquake_cli.study.config import config_diff, parse_study
+
+    text = tiny_study("resume-fp")
+    fp = text + "solver:\n  iteration: fixed_point\n"
+    a = parse_study(text, "a.yaml")
+    b = parse_study(fp, "b.yaml")
+    assert '"iteration"' in a.canonical and '"iteration"' not in b.canonical
+    assert config_diff(b.canonical, a.canonical) == ["model.solver.iteration: (absent) -> newton"]
+    # a file written with the old scheme's hash: resumable with fixed_point, refused otherwise
+    out = run_study_text(tmp_path, fp, "old")
+    (tmp_path / "new.yaml").write_text(text)
+    r = runner.invoke(cli, ["run", str(tmp_path / "new.yaml"), "-o", str(out), "-q"])
+    assert r.exit_code == 2
+    assert "iteration: fixed_point" in r.output and "predates" in r.output
+    r = runner.invoke(cli, ["run", str(tmp_path / "old.yaml"), "-o", str(out), "-q"])
+    assert r.exit_code == 0, r.output

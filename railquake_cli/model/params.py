@@ -367,7 +367,8 @@ class SolverParams:
     kernel: str = "numba"  # "numba" or "numpy" (the pure-numpy twin, for testing)
     divergence_m: float = 1.0  # a train displacement from its static state beyond this: diverged
     # the wheel–rail force iteration: "newton" (modified Newton with the contact law linearised
-    # at the static state, docs/model.md) or "fixed_point" (plain substitution, the pre-1.0 scheme)
+    # at the static state, docs/model.md) or "fixed_point" (plain substitution, the scheme before
+    # issue 12; results files written before this setting existed resume with it)
     iteration: str = "newton"
 
     def validate(self) -> None:

@@ -920,6 +920,10 @@ def canonical_json(
         "measure_options": dataclasses.asdict(options),
         "model": dataclasses.asdict(params),
     }
+    # results files written before solver.iteration existed used the fixed-point iteration: a
+    # study that asks for it explicitly hashes as they do, so that they can be resumed
+    if doc["model"].get("solver", {}).get("iteration") == "fixed_point":
+        del doc["model"]["solver"]["iteration"]
     return json.dumps(_plain(doc), sort_keys=True, separators=(",", ":"), allow_nan=True)
 
 

@@ -634,6 +634,11 @@ def run_study(
                 from railquake_cli.study.config import config_diff
 
                 changes = config_diff(header["config_canonical"], study.canonical)
+                if any(c.startswith("model.solver.iteration: (absent)") for c in changes):
+                    changes.append(
+                        "the file predates the modified-Newton force iteration: add "
+                        "`solver: {iteration: fixed_point}` to the study to continue it"
+                    )
                 raise ConfigError(
                     f"{out}: holds results of a different configuration of the study "
                     f"(changed: {'; '.join(changes) or 'unknown'}); resume needs the same "

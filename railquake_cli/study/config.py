@@ -910,7 +910,7 @@ def canonical_json(
     periods: Sequence[float],
 ) -> str:
     """The canonical JSON of everything that determines a study's numbers (sorted keys)."""
-    doc = {
+    doc: dict[str, Any] = {
         "speeds_kmh": list(speeds),
         "periods_s": list(periods),
         "records": [f"{r.source}/{r.meta.id}" for r in records],
@@ -922,8 +922,9 @@ def canonical_json(
     }
     # results files written before solver.iteration existed used the fixed-point iteration: a
     # study that asks for it explicitly hashes as they do, so that they can be resumed
-    if doc["model"].get("solver", {}).get("iteration") == "fixed_point":
-        del doc["model"]["solver"]["iteration"]
+    solver = doc["model"].get("solver", {})
+    if solver.get("iteration") == "fixed_point":
+        del solver["iteration"]
     return json.dumps(_plain(doc), sort_keys=True, separators=(",", ":"), allow_nan=True)
 
 

@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 from railquake_cli.reduce.reproduction import (
+    read_sensitivities,
     read_slices,
     reduce_reproduction,
     slice_study_text,
@@ -26,10 +27,12 @@ def main(argv: list[str]) -> int:
     if len(argv) == 2 and argv[0] == "reduce":
         root = Path(argv[1])
         res = read_slices(root / "cases")
-        done = reduce_reproduction(res, root)
+        done = reduce_reproduction(
+            res, root, sensitivities=read_sensitivities(root / "sensitivity")
+        )
         doc = root.parent / "reproduction.md"
         if doc.is_file():
-            update_document(doc, done["claims"], done["subsets"])
+            update_document(doc, done["claims"], done["subsets"], done["sensitivity"])
         verdicts: dict[str, int] = {}
         for c in done["claims"]:
             verdicts[c["verdict"]] = verdicts.get(c["verdict"], 0) + 1

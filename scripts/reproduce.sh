@@ -6,7 +6,8 @@
 # (its results file is under out/reproduce/); a slice whose export is already in docs/ is
 # skipped unless FRESH=1. Options (environment): JOBS (workers, default 2), PERIODS (the slices
 # to run, default all ten in the order of PERIOD_ORDER), MAX_TIME (stop a slice after this long,
-# e.g. 50m; rerun to continue), FRESH=1 (recompute every slice).
+# e.g. 50m; rerun to continue), FRESH=1 (recompute every slice), SENSITIVITY (the sensitivity
+# studies to run after the slices, default "window-arias nearfield"; "" for none).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 RQ=.venv/bin/rq
@@ -33,6 +34,32 @@ for T in $PERIODS; do
     exit 0
   fi
   "$RQ" export "$OUT/$name.h5" --csv "$DOCS/cases/$name" --force
+done
+# the sensitivity studies (docs/reproduction.md, "Sensitivity runs"): name:config; each is
+# exported to $DOCS/sensitivity/<name>/ when complete and compared with the slices by the
+# reduction; SENSITIVITY="" skips them, SENSITIVITY="window-arias" runs only that one
+SENSITIVITY=${SENSITIVITY-"window-arias nearfield"}
+for name in $SENSITIVITY; do
+  case $name in
+    window-arias) cfg=configs/reproduce-window.yaml ;;
+    nearfield) cfg=configs/reproduce-nearfield.yaml ;;
+    *) echo "reproduce: unknown sensitivity study $name (window-arias, nearfield)" >&2; exit 2 ;;
+  esac
+  if [ -z "${FRESH:-}" ] && [ -f "$DOCS/sensitivity/$name/cases.csv" ]; then
+    echo "reproduce: $name already exported ($DOCS/sensitivity/$name); FRESH=1 recomputes it" >&2
+    continue
+  fi
+  fresh=()
+  if [ -n "${FRESH:-}" ] && [ -f "$OUT/$name.h5" ]; then fresh=(--fresh); fi
+  "$RQ" run "$cfg" -o "$OUT/$name.h5" -j "$JOBS" -q --log "$OUT/$name.log" \
+    ${MAX_TIME:+--max-time "$MAX_TIME"} "${fresh[@]}"
+  pending=$("$RQ" status "$OUT/$name.h5" --json | "$PY" -c 'import json,sys; print(json.load(sys.stdin)["cases_pending"])')
+  if [ "$pending" != "0" ]; then
+    echo "reproduce: $name stopped with $pending cases pending; run make reproduce again" >&2
+    exit 0
+  fi
+  mkdir -p "$DOCS/sensitivity"
+  "$RQ" export "$OUT/$name.h5" --csv "$DOCS/sensitivity/$name" --force
 done
 "$PY" scripts/reproduce.py reduce "$DOCS"
 echo "reproduce: done; reduced results in $DOCS/, figures in $DOCS/figures/" >&2

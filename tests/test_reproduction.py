@@ -127,9 +127,13 @@ def _csv(path):
 def test_committed_reduction_matches_the_committed_slices(tmp_path):
     """docs/reproduction/*.csv and *.json are what reduce_reproduction computes from the
     committed slices docs/reproduction/cases/T*/ (make reproduce's reduction step)."""
+    from railquake_cli.reduce.reproduction import read_sensitivities
+
     res = read_slices(DOCS / "cases")
-    reduce_reproduction(res, tmp_path, figures=False)
-    for name in ("claims.json", "ranking.json", "subsets.json"):
+    reduce_reproduction(
+        res, tmp_path, figures=False, sensitivities=read_sensitivities(DOCS / "sensitivity")
+    )
+    for name in ("claims.json", "ranking.json", "subsets.json", "sensitivity.json"):
         _numbers_equal(
             json.loads((DOCS / name).read_text()), json.loads((tmp_path / name).read_text()), name
         )
@@ -149,3 +153,50 @@ def test_the_documents_claims_table_is_the_committed_claims():
 
     table = text.split(SUBSETS_BEGIN, 1)[1].split(SUBSETS_END, 1)[0].strip()
     assert table == subsets_markdown(json.loads((DOCS / "subsets.json").read_text()))
+    from railquake_cli.reduce.reproduction import (
+        SENSITIVITY_BEGIN,
+        SENSITIVITY_END,
+        sensitivity_markdown,
+    )
+
+    table = text.split(SENSITIVITY_BEGIN, 1)[1].split(SENSITIVITY_END, 1)[0].strip()
+    assert table == sensitivity_markdown(json.loads((DOCS / "sensitivity.json").read_text()))
+
+
+@pytest.mark.skipif(not (DOCS / "cases" / "T0.3").is_dir(), reason="no committed T0.3 slice")
+def test_sensitivity_comparison_of_a_slice_with_itself_and_with_changed_limits():
+    """A study compared with itself: the same ranking, rank correlation 1, every limit ratio 1;
+    with its limits doubled and one measure made noisier, ratio 2 and the rank correlation of
+    the mean COVs is scipy's Spearman correlation."""
+    import dataclasses
+
+    from scipy.stats import spearmanr
+
+    from railquake_cli.reduce.reproduction import read_export, sensitivity_comparison
+
+    ref = read_slices(DOCS / "cases")
+    alt = read_export(DOCS / "cases" / "T0.3")
+    (row,) = sensitivity_comparison(ref, alt, "self", n_bootstrap=50)
+    assert row["period_s"] == 0.3 and row["records"] == row["reference_records"] == 44
+    assert row["top3"] == row["reference_top3"]
+    assert row["rank_correlation"] == pytest.approx(1.0)
+    assert row["limit_ratio"]["median"] == row["limit_ratio"]["q05"] == 1.0
+    assert row["limit_ratio"]["cases"] == int(np.sum(alt.state == 1))
+
+    values = np.array(alt.measure_values, dtype=float)
+    pa = alt.measures.index("PA")
+    rng = np.random.default_rng(1)
+    values[..., pa] *= rng.lognormal(0.0, 1.0, size=values.shape[:-1])  # PA: much noisier
+    changed = dataclasses.replace(alt, limit_pga_g=2 * alt.limit_pga_g, measure_values=values)
+    (row2,) = sensitivity_comparison(ref, changed, "changed", n_bootstrap=50)
+    assert row2["limit_ratio"]["median"] == pytest.approx(2.0)
+    assert row2["top3"][0]["measure"] != "PA"
+
+    def mean_cov(v, state):
+        v = np.where((state == 1)[..., None], v, np.nan)[:, :, 0, :]
+        return np.nanmean(np.nanstd(v, axis=0, ddof=1) / np.nanmean(v, axis=0), axis=0)
+
+    a = mean_cov(np.asarray(alt.measure_values, float), alt.state)
+    b = mean_cov(values, alt.state)
+    assert row2["rank_correlation"] == pytest.approx(spearmanr(a, b).statistic, abs=1e-12)
+    assert row2["mean_cov"] == pytest.approx(float(np.mean(b)), rel=1e-9)

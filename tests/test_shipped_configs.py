@@ -41,3 +41,9 @@ def test_reproduction_sensitivity_runs_keep_the_reference_method():
         assert study.config.search.steps == ref.config.search.steps
         assert study.config.search.pga_max_g == ref.config.search.pga_max_g
         assert study.config.window == ref.config.window
+    # the window sensitivity: the reference method but the criterion window, on three periods
+    win = load_study(CONFIGS / "reproduce-window.yaml")
+    assert win.shape == (44, 7, 3) and win.params == ref.params
+    assert win.config.search == ref.config.search and win.config.measures == ref.config.measures
+    assert (win.config.window.arias_from, win.config.window.arias_to) == (0.05, 0.95)
+    assert (ref.config.window.arias_from, ref.config.window.arias_to) == (0.0, 1.0)

@@ -368,6 +368,23 @@ def test_rq_export_realizations_csv(runner, tiny_k2, tmp_path):
     ]
 
 
+@pytest.mark.slow
+def test_rq_export_csv_into_a_reused_folder_leaves_no_stale_realizations(
+    runner, tiny, tiny_k2, tmp_path
+):
+    """A K = 1 study exported over a K = 2 study's folder: refused without --force (its
+    realizations.csv would be read as this study's), and with --force the old file is gone."""
+    _rq(runner, ["export", tiny_k2, "--csv", tmp_path])
+    assert (tmp_path / "realizations.csv").is_file()
+    (tmp_path / "cases.csv").unlink()
+    (tmp_path / "records.csv").unlink()
+    result = _rq(runner, ["export", tiny, "--csv", tmp_path], code=2)
+    assert "realizations.csv" in result.stderr and "exists; pass --force" in result.stderr
+    _rq(runner, ["export", tiny, "--csv", tmp_path, "--force"])
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["cases.csv", "records.csv"]
+    _check_csv(read_results(tiny), tmp_path)
+
+
 def _one_line_error(result, *words):
     assert result.exit_code == 2, result.output
     assert "Traceback" not in result.output and result.stdout == ""

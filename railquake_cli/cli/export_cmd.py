@@ -67,7 +67,9 @@ def export_command(
             raise InputError(f"--csv {csv_dir}: is a file, expected a folder for the CSV files")
     res = load_results(results)
     if csv_dir is not None:
-        for name in export.csv_files(res):
+        # every file an export may write, also realizations.csv when this study has none: a
+        # stale one from another export would be read as this study's (write_csv removes it)
+        for name in export.ALL_CSV_FILES:
             guard_output(Path(csv_dir) / name, "--csv", force=force, make_parent=True)
     summary: dict[str, object] = {}
     if netcdf_out is not None:

@@ -65,6 +65,7 @@ _RECORD_LONG_NAMES = {
 CASES_CSV = "cases.csv"
 RECORDS_CSV = "records.csv"
 REALIZATIONS_CSV = "realizations.csv"
+ALL_CSV_FILES = (CASES_CSV, RECORDS_CSV, REALIZATIONS_CSV)
 
 
 def _state_names() -> dict[int, str]:
@@ -345,7 +346,8 @@ def csv_files(res: StudyResults) -> tuple[str, ...]:
 
 def write_csv(res: StudyResults, folder: str | os.PathLike[str]) -> list[Path]:
     """Write ``cases.csv``, ``records.csv`` (and ``realizations.csv`` with K > 1 realizations)
-    into ``folder`` (created if needed); returns the paths. Columns: docs/results-format.md."""
+    into ``folder`` (created if needed; a ``realizations.csv`` already there is removed when
+    the study has none); returns the paths. Columns: docs/results-format.md."""
     out = Path(folder)
     out.mkdir(parents=True, exist_ok=True)
     names = _state_names()
@@ -444,4 +446,6 @@ def write_csv(res: StudyResults, folder: str | os.PathLike[str]) -> list[Path]:
                             ]
 
         written.append(_write_rows(out / REALIZATIONS_CSV, r_header, realization_rows()))
+    elif (out / REALIZATIONS_CSV).exists():
+        (out / REALIZATIONS_CSV).unlink()  # another study's: the folder holds this one only
     return written

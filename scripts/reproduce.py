@@ -12,6 +12,8 @@ import sys
 from pathlib import Path
 
 from railquake_cli.reduce.reproduction import (
+    REALIZATIONS_STUDY,
+    read_export,
     read_sensitivities,
     read_slices,
     reduce_reproduction,
@@ -27,12 +29,18 @@ def main(argv: list[str]) -> int:
     if len(argv) == 2 and argv[0] == "reduce":
         root = Path(argv[1])
         res = read_slices(root / "cases")
+        k3 = root / "sensitivity" / REALIZATIONS_STUDY
         done = reduce_reproduction(
-            res, root, sensitivities=read_sensitivities(root / "sensitivity")
+            res,
+            root,
+            sensitivities=read_sensitivities(root / "sensitivity"),
+            realizations=read_export(k3) if (k3 / "cases.csv").is_file() else None,
         )
         doc = root.parent / "reproduction.md"
         if doc.is_file():
-            update_document(doc, done["claims"], done["subsets"], done["sensitivity"])
+            update_document(
+                doc, done["claims"], done["subsets"], done["sensitivity"], done["realizations"]
+            )
         verdicts: dict[str, int] = {}
         for c in done["claims"]:
             verdicts[c["verdict"]] = verdicts.get(c["verdict"], 0) + 1

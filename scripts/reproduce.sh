@@ -7,7 +7,7 @@
 # skipped unless FRESH=1. Options (environment): JOBS (workers, default 2), PERIODS (the slices
 # to run, default all ten in the order of PERIOD_ORDER), MAX_TIME (stop a slice after this long,
 # e.g. 50m; rerun to continue), FRESH=1 (recompute every slice), SENSITIVITY (the sensitivity
-# studies to run after the slices, default "window-arias nearfield"; "" for none).
+# studies to run after the slices, default "window-arias realizations nearfield"; "" for none).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 RQ=.venv/bin/rq
@@ -38,12 +38,13 @@ done
 # the sensitivity studies (docs/reproduction.md, "Sensitivity runs"): name:config; each is
 # exported to $DOCS/sensitivity/<name>/ when complete and compared with the slices by the
 # reduction; SENSITIVITY="" skips them, SENSITIVITY="window-arias" runs only that one
-SENSITIVITY=${SENSITIVITY-"window-arias nearfield"}
+SENSITIVITY=${SENSITIVITY-"window-arias realizations nearfield"}
 for name in $SENSITIVITY; do
   case $name in
     window-arias) cfg=configs/reproduce-window.yaml ;;
+    realizations) cfg=configs/reproduce-realizations.yaml ;;
     nearfield) cfg=configs/reproduce-nearfield.yaml ;;
-    *) echo "reproduce: unknown sensitivity study $name (window-arias, nearfield)" >&2; exit 2 ;;
+    *) echo "reproduce: unknown sensitivity study $name (window-arias, realizations, nearfield)" >&2; exit 2 ;;
   esac
   if [ -z "${FRESH:-}" ] && [ -f "$DOCS/sensitivity/$name/cases.csv" ]; then
     echo "reproduce: $name already exported ($DOCS/sensitivity/$name); FRESH=1 recomputes it" >&2

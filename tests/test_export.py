@@ -421,3 +421,46 @@ def test_rq_export_refuses_bad_input_and_results_files(runner, synthetic, tmp_pa
     _one_line_error(r, "expected a folder")
     r = runner.invoke(cli, ["export", str(synthetic), "--netcdf", str(tmp_path / "no" / "a.nc")])
     _one_line_error(r, "does not exist")
+
+
+@pytest.mark.slow
+def test_an_exported_k2_study_reads_back_with_its_realizations(runner, tiny_k2, tmp_path):
+    """The reproduction's reader of `rq export --csv` folders (read_export) gives back every
+    realization's state, limit and measures, and which one each case holds."""
+    from railquake_cli.reduce.cov import within_record_cov
+    from railquake_cli.reduce.reproduction import read_export
+
+    _rq(runner, ["export", tiny_k2, "--csv", tmp_path])
+    back, res = read_export(tmp_path), read_results(tiny_k2)
+    assert back.realizations == res.realizations == 2
+    assert np.array_equal(back.realization_state, res.realization_state)
+    assert np.array_equal(back.realization_chosen, res.realization_chosen)
+    assert np.array_equal(back.realization_limit_pga_g, res.realization_limit_pga_g, equal_nan=True)
+    assert np.allclose(
+        back.realization_measures, res.realization_measures, rtol=1e-15, equal_nan=True
+    )
+    a = within_record_cov(back.realization_measures, back.realization_state)
+    b = within_record_cov(res.realization_measures, res.realization_state)
+    assert np.array_equal(a, b, equal_nan=True)
+
+
+@pytest.mark.slow
+def test_realization_noise_is_rq_ranks_within_and_between_record_cov(runner, tiny_k2, tmp_path):
+    """The reproduction's K = 3 table (realization_noise) reports the same between- and
+    within-record COVs as `rq rank --json` of the same file (mean over speeds)."""
+    from railquake_cli.reduce.reproduction import read_export, realization_noise
+
+    _rq(runner, ["export", tiny_k2, "--csv", tmp_path])
+    rows = realization_noise(read_export(tmp_path), n_bootstrap=20)
+    doc = json.loads(_rq(runner, ["rank", tiny_k2, "--json"]).stdout)
+    for k, row in enumerate(rows):
+        for top in row["top3"]:
+            m = top["measure"]
+            between = np.nanmean([doc["cov"][m][j][k] for j in range(len(doc["speeds_kmh"]))])
+            within = np.nanmean(
+                [doc["within_record_cov"][m][j][k] for j in range(len(doc["speeds_kmh"]))]
+            )
+            assert top["between_cov"] == pytest.approx(between, rel=1e-12)
+            assert top["within_cov"] == pytest.approx(within, rel=1e-12)
+        noisy = {m for v in doc["noise_dominated"].values() for m in v[f"{row['period_s']:g}"]}
+        assert set(row["noise_dominated"]) == noisy

@@ -127,13 +127,21 @@ def _csv(path):
 def test_committed_reduction_matches_the_committed_slices(tmp_path):
     """docs/reproduction/*.csv and *.json are what reduce_reproduction computes from the
     committed slices docs/reproduction/cases/T*/ (make reproduce's reduction step)."""
-    from railquake_cli.reduce.reproduction import read_sensitivities
+    from railquake_cli.reduce.reproduction import read_export, read_sensitivities
 
     res = read_slices(DOCS / "cases")
-    reduce_reproduction(
-        res, tmp_path, figures=False, sensitivities=read_sensitivities(DOCS / "sensitivity")
+    k3 = DOCS / "sensitivity" / "realizations"
+    done = reduce_reproduction(
+        res,
+        tmp_path,
+        figures=False,
+        sensitivities=read_sensitivities(DOCS / "sensitivity"),
+        realizations=read_export(k3) if (k3 / "cases.csv").is_file() else None,
     )
-    for name in ("claims.json", "ranking.json", "subsets.json", "sensitivity.json"):
+    names = ["claims.json", "ranking.json", "subsets.json", "sensitivity.json"]
+    if "realizations.json" in done["written"]:
+        names.append("realizations.json")
+    for name in names:
         _numbers_equal(
             json.loads((DOCS / name).read_text()), json.loads((tmp_path / name).read_text()), name
         )
@@ -200,3 +208,12 @@ def test_sensitivity_comparison_of_a_slice_with_itself_and_with_changed_limits()
     b = mean_cov(values, alt.state)
     assert row2["rank_correlation"] == pytest.approx(spearmanr(a, b).statistic, abs=1e-12)
     assert row2["mean_cov"] == pytest.approx(float(np.mean(b)), rel=1e-9)
+    if (DOCS / "realizations.json").is_file():
+        from railquake_cli.reduce.reproduction import (
+            REALIZATIONS_BEGIN,
+            REALIZATIONS_END,
+            realizations_markdown,
+        )
+
+        table = text.split(REALIZATIONS_BEGIN, 1)[1].split(REALIZATIONS_END, 1)[0].strip()
+        assert table == realizations_markdown(json.loads((DOCS / "realizations.json").read_text()))

@@ -193,7 +193,52 @@ def _read_exports(root: Path, slices: Sequence[Path], name: str) -> Any:
         sessions=(),
         format_version=0,
         limit_mode=mode.astype(str),
+        **_read_realizations(slices, ids, speeds, periods, cols, by_name),
     )
+
+
+def _read_realizations(
+    slices: Sequence[Path],
+    ids: Sequence[str],
+    speeds: Sequence[float],
+    periods: Sequence[float],
+    cols: Sequence[str],
+    by_name: dict[str, int],
+) -> dict[str, Any]:
+    """The realization arrays of :class:`StudyResults` from the exports' ``realizations.csv``
+    (K > 1 realizations; all slices or none have one); ``{}`` without."""
+    files = [s / "realizations.csv" for s in slices if (s / "realizations.csv").is_file()]
+    if not files:
+        return {}
+    if len(files) != len(slices):
+        raise InputError(f"{slices[0].parent}: realizations.csv in some exports only")
+    rows: list[dict[str, str]] = []
+    for f in files:
+        rows.extend(_read_csv(f))
+    k = 1 + max(int(r["realization"]) for r in rows)
+    shape = (len(ids), len(speeds), len(periods), k)
+    state = np.zeros(shape, dtype=np.int8)
+    limit = np.full(shape, np.nan)
+    values = np.full((*shape, len(cols)), np.nan)
+    chosen = np.full(shape[:3], -1, dtype=np.int8)
+    index = {r: i for i, r in enumerate(ids)}
+    for r in rows:
+        i = index[r["record"]]
+        j = speeds.index(float(r["speed_kmh"]))
+        t = periods.index(float(r["period_s"]))
+        q = int(r["realization"])
+        state[i, j, t, q] = by_name.get(r["state"], 0)
+        limit[i, j, t, q] = _float(r["limit_pga_g"])
+        values[i, j, t, q] = [_float(r[c]) for c in cols]
+        if r.get("chosen") == "1":
+            chosen[i, j, t] = q
+    return {
+        "realizations": k,
+        "realization_limit_pga_g": limit,
+        "realization_state": state,
+        "realization_measures": values,
+        "realization_chosen": chosen,
+    }
 
 
 # ------------------------------------------------------------------------------------------
@@ -615,6 +660,7 @@ def reduce_reproduction(
     n_bootstrap: int = 2000,
     seed: int = 0,
     sensitivities: Sequence[tuple[str, str, Any]] = (),
+    realizations: Any | None = None,
 ) -> dict[str, Any]:
     """Write the reduced results of the reproduction into ``out_dir``: ``cov.csv`` (COV with
     the 90 % BCa interval of ``rq rank`` per speed, period and measure), ``ranking.json`` (the
@@ -622,8 +668,9 @@ def reduce_reproduction(
     limit — the minimum over records —, the 5 % and 50 % quantiles, records used),
     ``claims.json`` / ``claims.csv``, ``sensitivity.json`` (:func:`sensitivity_comparison` of
     each of ``sensitivities``, from :func:`read_sensitivities`) and, with ``figures``, the
-    figures under ``figures/``. Returns the claims, subsets, sensitivity rows and the file
-    names written."""
+    figures under ``figures/``; with ``realizations`` (the K = 3 study, :func:`read_export`),
+    ``realizations.json`` (:func:`realization_noise`). Returns the claims, subsets,
+    sensitivity and realization rows and the file names written."""
     from railquake_cli.reduce.documents import rank_document, reduce_results
 
     out = Path(out_dir)
@@ -675,6 +722,13 @@ def reduce_reproduction(
     )
     written = ["ranking.json", "cov.csv", "limits.csv", "claims.json", "claims.csv",
                "subsets.json", "sensitivity.json"]  # fmt: skip
+    noise: list[dict[str, Any]] = []
+    if realizations is not None:
+        noise = realization_noise(realizations)
+        (out / "realizations.json").write_text(
+            json.dumps(_plain(noise), indent=1, ensure_ascii=False) + "\n"
+        )
+        written.append("realizations.json")
     if figures:
         import matplotlib
 
@@ -704,6 +758,7 @@ def reduce_reproduction(
         "claims": _plain(cl),
         "subsets": _plain(subsets),
         "sensitivity": _plain(sens),
+        "realizations": _plain(noise),
         "written": written,
     }
 
@@ -754,9 +809,10 @@ def update_document(
     rows: Sequence[dict[str, Any]],
     subsets: Sequence[dict[str, Any]] | None = None,
     sensitivity: Sequence[dict[str, Any]] | None = None,
+    realizations: Sequence[dict[str, Any]] | None = None,
 ) -> bool:
-    """Replace the claims table (and the subsets and sensitivity tables) of ``doc`` between
-    their markers; True when it changed."""
+    """Replace the claims table (and the subsets, sensitivity and realizations tables) of
+    ``doc`` between their markers; True when it changed."""
     text = doc.read_text(encoding="utf-8")
     new = _replace_block(text, CLAIMS_BEGIN, CLAIMS_END, claims_markdown(rows), doc)
     if subsets is not None:
@@ -764,6 +820,10 @@ def update_document(
     if sensitivity is not None:
         new = _replace_block(
             new, SENSITIVITY_BEGIN, SENSITIVITY_END, sensitivity_markdown(sensitivity), doc
+        )
+    if realizations:
+        new = _replace_block(
+            new, REALIZATIONS_BEGIN, REALIZATIONS_END, realizations_markdown(realizations), doc
         )
     if new != text:
         doc.write_text(new, encoding="utf-8")
@@ -1043,5 +1103,81 @@ def sensitivity_markdown(rows: Sequence[dict[str, Any]]) -> str:
             f"| {r['sensitivity']} | {r['period_s']:g} s | {top(r['reference_top3'])} | "
             f"{top(r['top3'])} | {_num(r['rank_correlation'])} | "
             f"{_num(r['reference_mean_cov'])} → {_num(r['mean_cov'])} | {paper} | {ratio} |"
+        )
+    return "\n".join(lines)
+
+
+# ------------------------------------------------------------------------------------------
+# the within-record noise: K irregularity realizations per case
+
+REALIZATIONS_BEGIN = (
+    "<!-- realizations table: generated by scripts/reproduce.py reduce; do not edit -->"
+)
+REALIZATIONS_END = "<!-- end of realizations table -->"
+REALIZATIONS_STUDY = "realizations"  # docs/reproduction/sensitivity/realizations/
+
+
+def realization_noise(res: Any, n_bootstrap: int = 1000, seed: int = 0) -> list[dict[str, Any]]:
+    """Per period of a study with K > 1 realizations (the cases hold each record's median
+    realization): the three measures with the smallest between-record COV (mean over speeds)
+    with their chance of ranking first, the mean within-record COV over the realizations of
+    the same measures and of all 15, and the measures whose between-record COV does not exceed
+    their within-record COV at some speed (``rq rank``'s *noise dominated*)."""
+    from railquake_cli.reduce.cov import within_record_cov
+
+    if res.realizations <= 1 or res.realization_measures is None:
+        raise InputError(f"{res.path}: not a study with realizations (K > 1)")
+    wc = within_record_cov(res.realization_measures, res.realization_state)  # (n_v, n_T, n_m)
+    between = _cov(_done_values(res))  # (n_v, n_T, n_m)
+    mask = np.ones(len(res.record_ids), bool)
+    rows = []
+    for k, t in enumerate(res.periods_s):
+        r = _period_ranking(res, mask, [float(v) for v in res.speeds_kmh], float(t),
+                            n_bootstrap, seed)  # fmt: skip
+        within = np.nanmean(wc[:, k, :], axis=0)
+        noisy = [m for i, m in enumerate(res.measures)
+                 if np.any(np.isfinite(between[:, k, i]) & np.isfinite(wc[:, k, i])
+                           & (between[:, k, i] <= wc[:, k, i]))]  # fmt: skip
+        rows.append(
+            {
+                "period_s": float(t),
+                "speeds_kmh": [float(v) for v in res.speeds_kmh],
+                "records": len(res.record_ids),
+                "realizations": int(res.realizations),
+                "top3": [
+                    {
+                        "measure": m,
+                        "between_cov": _f(r["mean_cov"][res.measures.index(m)]),
+                        "within_cov": _f(within[res.measures.index(m)]),
+                        "p_best": None
+                        if r["p_best"] is None
+                        else _f(r["p_best"][res.measures.index(m)]),
+                    }
+                    for m in r["order"][:3]
+                ],  # fmt: skip
+                "mean_between_cov": _f(np.nanmean(r["mean_cov"])),
+                "mean_within_cov": _f(np.nanmean(within)),
+                "noise_dominated": noisy,
+            }
+        )
+    return rows
+
+
+def realizations_markdown(rows: Sequence[dict[str, Any]]) -> str:
+    lines = [
+        "| T1 | smallest between-record COV: measure between / within (chance first) | mean "
+        "over the 15: between / within | between ≤ within at some speed |",
+        "|---|---|---|---|",
+    ]
+    for r in rows:
+        top = ", ".join(
+            f"{x['measure']} {_num(x['between_cov'])} / {_num(x['within_cov'])} "
+            f"({_num(x['p_best'])})"
+            for x in r["top3"]
+        )
+        noisy = ", ".join(r["noise_dominated"]) or "none"
+        lines.append(
+            f"| {r['period_s']:g} s | {top} | {_num(r['mean_between_cov'])} / "
+            f"{_num(r['mean_within_cov'])} | {noisy} |"
         )
     return "\n".join(lines)

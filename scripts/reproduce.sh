@@ -7,7 +7,8 @@
 # skipped unless FRESH=1. Options (environment): JOBS (workers, default 2), PERIODS (the slices
 # to run, default all ten in the order of PERIOD_ORDER), MAX_TIME (stop a slice after this long,
 # e.g. 50m; rerun to continue), FRESH=1 (recompute every slice), SENSITIVITY (the sensitivity
-# studies to run after the slices, default "window-arias realizations nearfield"; "" for none).
+# studies to run after the slices, default "window-arias realizations nearfield"; "" for none;
+# "small-magnitude" needs third-party records in records/small-magnitude/).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 RQ=.venv/bin/rq
@@ -44,8 +45,13 @@ for name in $SENSITIVITY; do
     window-arias) cfg=configs/reproduce-window.yaml ;;
     realizations) cfg=configs/reproduce-realizations.yaml ;;
     nearfield) cfg=configs/reproduce-nearfield.yaml ;;
-    *) echo "reproduce: unknown sensitivity study $name (window-arias, realizations, nearfield)" >&2; exit 2 ;;
+    small-magnitude) cfg=configs/reproduce-small-magnitude.yaml ;;
+    *) echo "reproduce: unknown sensitivity study $name (window-arias, realizations, nearfield, small-magnitude)" >&2; exit 2 ;;
   esac
+  if [ "$name" = small-magnitude ] && [ ! -d records/small-magnitude ]; then
+    echo "reproduce: small-magnitude needs its records in records/small-magnitude/ (not shipped; $DOCS/sensitivity/small-magnitude-records.csv lists where each is); skipped" >&2
+    continue
+  fi
   if [ -z "${FRESH:-}" ] && [ -f "$DOCS/sensitivity/$name/cases.csv" ]; then
     echo "reproduce: $name already exported ($DOCS/sensitivity/$name); FRESH=1 recomputes it" >&2
     continue

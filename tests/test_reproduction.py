@@ -169,6 +169,15 @@ def test_the_documents_claims_table_is_the_committed_claims():
 
     table = text.split(SENSITIVITY_BEGIN, 1)[1].split(SENSITIVITY_END, 1)[0].strip()
     assert table == sensitivity_markdown(json.loads((DOCS / "sensitivity.json").read_text()))
+    if (DOCS / "realizations.json").is_file():
+        from railquake_cli.reduce.reproduction import (
+            REALIZATIONS_BEGIN,
+            REALIZATIONS_END,
+            realizations_markdown,
+        )
+
+        table = text.split(REALIZATIONS_BEGIN, 1)[1].split(REALIZATIONS_END, 1)[0].strip()
+        assert table == realizations_markdown(json.loads((DOCS / "realizations.json").read_text()))
 
 
 @pytest.mark.skipif(not (DOCS / "cases" / "T0.3").is_dir(), reason="no committed T0.3 slice")
@@ -208,12 +217,3 @@ def test_sensitivity_comparison_of_a_slice_with_itself_and_with_changed_limits()
     b = mean_cov(values, alt.state)
     assert row2["rank_correlation"] == pytest.approx(spearmanr(a, b).statistic, abs=1e-12)
     assert row2["mean_cov"] == pytest.approx(float(np.mean(b)), rel=1e-9)
-    if (DOCS / "realizations.json").is_file():
-        from railquake_cli.reduce.reproduction import (
-            REALIZATIONS_BEGIN,
-            REALIZATIONS_END,
-            realizations_markdown,
-        )
-
-        table = text.split(REALIZATIONS_BEGIN, 1)[1].split(REALIZATIONS_END, 1)[0].strip()
-        assert table == realizations_markdown(json.loads((DOCS / "realizations.json").read_text()))

@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import csv
 from pathlib import Path
+
+import pytest
 
 from railquake_cli.study.config import load_study
 
-CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+ROOT = Path(__file__).resolve().parents[1]
+CONFIGS = ROOT / "configs"
 
 
 def test_example_is_the_documented_grid():
@@ -47,3 +51,27 @@ def test_reproduction_sensitivity_runs_keep_the_reference_method():
     assert win.config.search == ref.config.search and win.config.measures == ref.config.measures
     assert (win.config.window.arias_from, win.config.window.arias_to) == (0.05, 0.95)
     assert (ref.config.window.arias_from, ref.config.window.arias_to) == (0.0, 1.0)
+
+
+def test_the_small_magnitude_sensitivity_study_and_its_catalogue():
+    """configs/reproduce-small-magnitude.yaml: the reference method on M 5.2–6.5 records whose
+    catalogue (committed) names the public source of each; the records themselves are not
+    shipped, so the study is only loaded where they have been put in records/."""
+    from railquake_cli.records.catalogue import read_catalogue
+
+    path = ROOT / "docs" / "reproduction" / "sensitivity" / "small-magnitude-records.csv"
+    cat = read_catalogue(path)
+    assert len(cat.by_id) == 52
+    mags = [e.magnitude for e in cat.by_id.values()]
+    assert all(m is not None and 5.0 <= m <= 6.5 for m in mags)
+    assert len({e.event for e in cat.by_id.values()}) == 17
+    with open(path, newline="", encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    assert all(r["repo"] and len(r["commit"]) == 40 and r["path"].upper().endswith(".AT2")
+               for r in rows)  # fmt: skip
+    if not (ROOT / "records" / "small-magnitude").is_dir():
+        pytest.skip("records/small-magnitude/ not here (third-party records, not shipped)")
+    ref = load_study(CONFIGS / "reference.yaml")
+    small = load_study(CONFIGS / "reproduce-small-magnitude.yaml")
+    assert small.shape == (52, 3, 3) and small.params == ref.params
+    assert small.config.search == ref.config.search and small.config.window == ref.config.window

@@ -950,8 +950,10 @@ SENSITIVITY_END = "<!-- end of sensitivity table -->"
 #: docs/reproduction/sensitivity/ (an `rq export --csv` of the study) and what it changes
 SENSITIVITY_STUDIES = (
     ("window-arias", "criterion window: each record's Arias 5–95 % interval, not the whole record"),
+    ("small-magnitude", "records: 52 real PEER components of 17 M 5.2–6.5 events (the paper's "
+     "lower magnitude bin), not the 44 far-field ones (M 6.5–7.6)"),
     ("nearfield", "records: the 28 near-field no-pulse components, not the 44 far-field ones"),
-)
+)  # fmt: skip
 
 
 def _spearman(a: NDArray[np.float64], b: NDArray[np.float64]) -> float | None:

@@ -192,7 +192,7 @@ def test_sensitivity_comparison_of_a_slice_with_itself_and_with_changed_limits()
     from railquake_cli.reduce.reproduction import read_export, sensitivity_comparison
 
     ref = read_slices(DOCS / "cases")
-    alt = read_export(DOCS / "cases" / "T0.3")
+    alt = read_export(DOCS / "cases" / "T0.3", "self")
     (row,) = sensitivity_comparison(ref, alt, "self", n_bootstrap=50)
     assert row["period_s"] == 0.3 and row["records"] == row["reference_records"] == 44
     assert row["top3"] == row["reference_top3"]
@@ -217,3 +217,15 @@ def test_sensitivity_comparison_of_a_slice_with_itself_and_with_changed_limits()
     b = mean_cov(values, alt.state)
     assert row2["rank_correlation"] == pytest.approx(spearmanr(a, b).statistic, abs=1e-12)
     assert row2["mean_cov"] == pytest.approx(float(np.mean(b)), rel=1e-9)
+
+    # the figure draws these mean COVs, the reference's in its own order
+    from railquake_cli.reduce.reproduction import sensitivity_figure
+
+    changed = dataclasses.replace(changed, name="changed")
+    fig = sensitivity_figure([row2], ref, [changed])
+    (ax,) = fig.axes
+    ref_line, alt_line = ax.lines
+    order = np.argsort(a)
+    assert np.allclose(ref_line.get_ydata(), a[order], rtol=1e-12)
+    assert np.allclose(alt_line.get_ydata(), b[order], rtol=1e-12)
+    assert [t.get_text() for t in ax.get_xticklabels()] == [alt.measures[i] for i in order]

@@ -641,6 +641,51 @@ def paper_limits_figure(res: Any, subtitle: str = "") -> Any:
     return fig
 
 
+def sensitivity_figure(rows: Sequence[dict[str, Any]], ref: Any, alts: Sequence[Any]) -> Any:
+    """The sensitivity studies beside the reference slices: per period a sensitivity study
+    holds, the mean COV over the shared speeds of every measure (ordered by the reference's),
+    the reference in black, each study in colour — from :func:`sensitivity_comparison`'s rows
+    (which periods and speeds) and the studies' results."""
+    from matplotlib.figure import Figure
+
+    periods = sorted({float(r["period_s"]) for r in rows})
+    fig = Figure(figsize=(max(8.0, 4.2 * len(periods) + 1.0), 4.6), layout="constrained")
+    axes = fig.subplots(1, max(1, len(periods)), squeeze=False)[0]
+    for ax, t in zip(axes, periods, strict=False):
+        here = [r for r in rows if float(r["period_s"]) == t]
+        ref_cov = None
+        for c, r in enumerate(here):
+            alt = next(a for a in alts if a.name == r["sensitivity"])
+            mask_ref = (
+                np.array([x in set(alt.record_ids) for x in ref.record_ids])
+                if r["limit_ratio"] is not None
+                else np.ones(len(ref.record_ids), bool)
+            )
+            a = _period_ranking(ref, mask_ref, r["speeds_kmh"], t, 0, 0)["mean_cov"]
+            b = _period_ranking(alt, np.ones(len(alt.record_ids), bool), r["speeds_kmh"], t, 0,
+                                0)["mean_cov"]  # fmt: skip
+            if ref_cov is None:
+                ref_cov = a
+                order = np.argsort(a)
+                x = np.arange(order.size)
+                ax.plot(x, a[order], "ko-", lw=2, label=f"reference ({int(mask_ref.sum())} rec.)")
+            ax.plot(x, b[order], "s--", color=f"C{c}", label=f"{r['sensitivity']} "
+                    f"({r['records']} rec.)")  # fmt: skip
+        if ref_cov is not None:
+            ax.set_xticks(x, [ref.measures[i] for i in order], rotation=60, fontsize=8)
+        ax.set_title(f"T$_1$ = {t:g} s")
+        ax.set_ylabel("mean COV over speeds [-]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle(
+        "Sensitivity studies beside the reference slices (far-field set, whole record)\n"
+        "mean COV of each measure over the shared speeds, ordered by the reference's; lower "
+        "is better",
+        fontsize=10,
+    )
+    return fig
+
+
 class _warnings_off:
     def __enter__(self) -> None:
         import warnings
@@ -753,6 +798,11 @@ def reduce_reproduction(
         fig.savefig(fig_dir / "paper-limits.png", dpi=110)
         plt.close(fig)
         written.append("figures/paper-limits.png")
+        if sens:
+            fig = sensitivity_figure(sens, res, [alt for _, _, alt in sensitivities])
+            fig.savefig(fig_dir / "sensitivity.png", dpi=110)
+            plt.close(fig)
+            written.append("figures/sensitivity.png")
     # the tables of docs/reproduction.md are made from what the JSON files hold (rounded)
     return {
         "claims": _plain(cl),

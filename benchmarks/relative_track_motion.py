@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import sys
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -61,7 +62,9 @@ def relative_peaks(path: str) -> dict[str, Any]:
     rel = np.full((n_rec, n_v, n_t, 2), np.nan)
     check = 0.0
     for i, meta in enumerate(res.records):
-        rec = load_record(f"{meta.source}/{meta.id}")
+        # a bundled record by its name; a PEER file by the path the study read it from
+        path = getattr(meta, "path", None)
+        rec = load_record(path if path and Path(path).is_file() else f"{meta.source}/{meta.id}")
         acc = np.asarray(rec.accel_g, dtype=float)
         pga = float(np.max(np.abs(acc)))
         for j in range(n_v):

@@ -664,11 +664,28 @@ def sensitivity_figure(rows: Sequence[dict[str, Any]], ref: Any, alts: Sequence[
             a = _period_ranking(ref, mask_ref, r["speeds_kmh"], t, 0, 0)["mean_cov"]
             b = _period_ranking(alt, np.ones(len(alt.record_ids), bool), r["speeds_kmh"], t, 0,
                                 0)["mean_cov"]  # fmt: skip
+            speeds = ", ".join(f"{v:g}" for v in r["speeds_kmh"])
             if ref_cov is None:
                 ref_cov = a
                 order = np.argsort(a)
                 x = np.arange(order.size)
-                ax.plot(x, a[order], "ko-", lw=2, label=f"reference ({int(mask_ref.sum())} rec.)")
+                ax.plot(
+                    x,
+                    a[order],
+                    "ko-",
+                    lw=2,
+                    label=f"reference ({int(mask_ref.sum())} rec.; {speeds} km/h)",
+                )
+            elif not np.allclose(a, ref_cov, equal_nan=True):
+                # the reference on this study's speeds and records, where they differ
+                ax.plot(
+                    x,
+                    a[order],
+                    "o:",
+                    color=f"C{c}",
+                    alpha=0.8,
+                    label=f"reference ({int(mask_ref.sum())} rec.; {speeds} km/h)",
+                )
             ax.plot(x, b[order], "s--", color=f"C{c}", label=f"{r['sensitivity']} "
                     f"({r['records']} rec.)")  # fmt: skip
         if ref_cov is not None:

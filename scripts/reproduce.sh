@@ -18,6 +18,24 @@ DOCS=docs/reproduction
 JOBS=${JOBS:-2}
 PERIODS=${PERIODS:-"0.3 0.9 1.5 0.1 1.9 0.5 1.3 0.7 1.1 1.7"}
 mkdir -p "$OUT" "$DOCS/cases"
+
+# run_export NAME STUDY.yaml DEST: run (or resume) the study into $OUT/NAME.h5; when it is
+# complete, export it to DEST (rq export --csv); when a MAX_TIME stop left cases pending, stop
+# here (exit 0: run make reproduce again to continue)
+run_export() {
+  local name=$1 cfg=$2 dest=$3 fresh=() pending
+  if [ -n "${FRESH:-}" ] && [ -f "$OUT/$name.h5" ]; then fresh=(--fresh); fi
+  "$RQ" run "$cfg" -o "$OUT/$name.h5" -j "$JOBS" -q --log "$OUT/$name.log" \
+    ${MAX_TIME:+--max-time "$MAX_TIME"} "${fresh[@]}"
+  pending=$("$RQ" status "$OUT/$name.h5" --json | "$PY" -c 'import json,sys; print(json.load(sys.stdin)["cases_pending"])')
+  if [ "$pending" != "0" ]; then
+    echo "reproduce: $name stopped with $pending cases pending; run make reproduce again" >&2
+    exit 0
+  fi
+  mkdir -p "$(dirname "$dest")"
+  "$RQ" export "$OUT/$name.h5" --csv "$dest" --force
+}
+
 for T in $PERIODS; do
   name=T$(printf '%.1f' "$T")
   if [ -z "${FRESH:-}" ] && [ -f "$DOCS/cases/$name/cases.csv" ]; then
@@ -25,16 +43,7 @@ for T in $PERIODS; do
     continue
   fi
   "$PY" scripts/reproduce.py slice configs/reference.yaml "$T" > "$OUT/$name.yaml"
-  fresh=()
-  if [ -n "${FRESH:-}" ] && [ -f "$OUT/$name.h5" ]; then fresh=(--fresh); fi
-  "$RQ" run "$OUT/$name.yaml" -o "$OUT/$name.h5" -j "$JOBS" -q --log "$OUT/$name.log" \
-    ${MAX_TIME:+--max-time "$MAX_TIME"} "${fresh[@]}"
-  pending=$("$RQ" status "$OUT/$name.h5" --json | "$PY" -c 'import json,sys; print(json.load(sys.stdin)["cases_pending"])')
-  if [ "$pending" != "0" ]; then
-    echo "reproduce: $name stopped with $pending cases pending; run make reproduce again" >&2
-    exit 0
-  fi
-  "$RQ" export "$OUT/$name.h5" --csv "$DOCS/cases/$name" --force
+  run_export "$name" "$OUT/$name.yaml" "$DOCS/cases/$name"
 done
 # the sensitivity studies (docs/reproduction.md, "Sensitivity runs"): name:config; each is
 # exported to $DOCS/sensitivity/<name>/ when complete and compared with the slices by the
@@ -56,17 +65,7 @@ for name in $SENSITIVITY; do
     echo "reproduce: $name already exported ($DOCS/sensitivity/$name); FRESH=1 recomputes it" >&2
     continue
   fi
-  fresh=()
-  if [ -n "${FRESH:-}" ] && [ -f "$OUT/$name.h5" ]; then fresh=(--fresh); fi
-  "$RQ" run "$cfg" -o "$OUT/$name.h5" -j "$JOBS" -q --log "$OUT/$name.log" \
-    ${MAX_TIME:+--max-time "$MAX_TIME"} "${fresh[@]}"
-  pending=$("$RQ" status "$OUT/$name.h5" --json | "$PY" -c 'import json,sys; print(json.load(sys.stdin)["cases_pending"])')
-  if [ "$pending" != "0" ]; then
-    echo "reproduce: $name stopped with $pending cases pending; run make reproduce again" >&2
-    exit 0
-  fi
-  mkdir -p "$DOCS/sensitivity"
-  "$RQ" export "$OUT/$name.h5" --csv "$DOCS/sensitivity/$name" --force
+  run_export "$name" "$cfg" "$DOCS/sensitivity/$name"
 done
 "$PY" scripts/reproduce.py reduce "$DOCS"
 echo "reproduce: done; reduced results in $DOCS/, figures in $DOCS/figures/" >&2

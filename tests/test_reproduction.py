@@ -221,8 +221,7 @@ def test_sensitivity_comparison_of_a_slice_with_itself_and_with_changed_limits()
     # the figure draws these mean COVs, the reference's in its own order
     from railquake_cli.reduce.reproduction import sensitivity_figure
 
-    changed = dataclasses.replace(changed, name="changed")
-    fig = sensitivity_figure([row2], ref, [changed])
+    fig = sensitivity_figure([row2])
     (ax,) = fig.axes
     ref_line, alt_line = ax.lines
     order = np.argsort(a)

@@ -218,3 +218,14 @@ def within_record_cov(
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         return np.nanmean(cov, axis=0)
+
+
+def noise_dominated(
+    between_cov: NDArray[np.float64], within_cov: NDArray[np.float64]
+) -> NDArray[np.bool_]:
+    """Where a measure's between-record COV does not exceed its within-record COV over the
+    realizations (both defined): its ranking there reads the irregularity's noise."""
+    b = np.asarray(between_cov, dtype=np.float64)
+    w = np.asarray(within_cov, dtype=np.float64)
+    with np.errstate(invalid="ignore"):
+        return np.isfinite(b) & np.isfinite(w) & (b <= w)

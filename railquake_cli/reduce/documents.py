@@ -166,15 +166,12 @@ def rank_document(res: StudyResults, red: StudyReduction, max_bands: int) -> dic
     if wc is not None:
         extra["realizations"] = res.realizations
         extra["within_record_cov"] = {m: wc[:, :, i] for i, m in enumerate(measures)}
+        from railquake_cli.reduce.cov import noise_dominated
+
+        noisy = noise_dominated(cov.cov, wc)
         extra["noise_dominated"] = {
             _key(v): {
-                _key(t): [
-                    m
-                    for i, m in enumerate(measures)
-                    if np.isfinite(cov.cov[j, k, i])
-                    and np.isfinite(wc[j, k, i])
-                    and cov.cov[j, k, i] <= wc[j, k, i]
-                ]
+                _key(t): [m for i, m in enumerate(measures) if noisy[j, k, i]]
                 for k, t in enumerate(periods)
             }
             for j, v in enumerate(speeds)

@@ -641,11 +641,11 @@ def paper_limits_figure(res: Any, subtitle: str = "") -> Any:
     return fig
 
 
-def sensitivity_figure(rows: Sequence[dict[str, Any]], ref: Any, alts: Sequence[Any]) -> Any:
-    """The sensitivity studies beside the reference slices: per period a sensitivity study
-    holds, the mean COV over the shared speeds of every measure (ordered by the reference's),
-    the reference in black, each study in colour — from :func:`sensitivity_comparison`'s rows
-    (which periods and speeds) and the studies' results."""
+def sensitivity_figure(rows: Sequence[dict[str, Any]]) -> Any:
+    """The sensitivity studies beside the reference slices, from :func:`sensitivity_comparison`'s
+    rows: per period a study holds, every measure's mean COV over the shared speeds, ordered by
+    the reference's (black); each study in colour, with the reference on its own speeds and
+    records (dotted) where those differ."""
     from matplotlib.figure import Figure
 
     periods = sorted({float(r["period_s"]) for r in rows})
@@ -653,43 +653,22 @@ def sensitivity_figure(rows: Sequence[dict[str, Any]], ref: Any, alts: Sequence[
     axes = fig.subplots(1, max(1, len(periods)), squeeze=False)[0]
     for ax, t in zip(axes, periods, strict=False):
         here = [r for r in rows if float(r["period_s"]) == t]
-        ref_cov = None
+        names = list(here[0]["reference_mean_covs"])
+        first = np.array([_nan(here[0]["reference_mean_covs"][m]) for m in names])
+        order = np.argsort(first)
+        x = np.arange(order.size)
         for c, r in enumerate(here):
-            alt = next(a for a in alts if a.name == r["sensitivity"])
-            mask_ref = (
-                np.array([x in set(alt.record_ids) for x in ref.record_ids])
-                if r["limit_ratio"] is not None
-                else np.ones(len(ref.record_ids), bool)
-            )
-            a = _period_ranking(ref, mask_ref, r["speeds_kmh"], t, 0, 0)["mean_cov"]
-            b = _period_ranking(alt, np.ones(len(alt.record_ids), bool), r["speeds_kmh"], t, 0,
-                                0)["mean_cov"]  # fmt: skip
-            speeds = ", ".join(f"{v:g}" for v in r["speeds_kmh"])
-            if ref_cov is None:
-                ref_cov = a
-                order = np.argsort(a)
-                x = np.arange(order.size)
-                ax.plot(
-                    x,
-                    a[order],
-                    "ko-",
-                    lw=2,
-                    label=f"reference ({int(mask_ref.sum())} rec.; {speeds} km/h)",
-                )
-            elif not np.allclose(a, ref_cov, equal_nan=True):
-                # the reference on this study's speeds and records, where they differ
-                ax.plot(
-                    x,
-                    a[order],
-                    "o:",
-                    color=f"C{c}",
-                    alpha=0.8,
-                    label=f"reference ({int(mask_ref.sum())} rec.; {speeds} km/h)",
-                )
-            ax.plot(x, b[order], "s--", color=f"C{c}", label=f"{r['sensitivity']} "
-                    f"({r['records']} rec.)")  # fmt: skip
-        if ref_cov is not None:
-            ax.set_xticks(x, [ref.measures[i] for i in order], rotation=60, fontsize=8)
+            a = np.array([_nan(r["reference_mean_covs"][m]) for m in names])
+            b = np.array([_nan(r["mean_covs"][m]) for m in names])
+            label = (f"reference ({r['reference_records']} rec.; "
+                     f"{', '.join(f'{v:g}' for v in r['speeds_kmh'])} km/h)")  # fmt: skip
+            if c == 0:
+                ax.plot(x, a[order], "ko-", lw=2, label=label)
+            elif not np.allclose(a, first, equal_nan=True):
+                ax.plot(x, a[order], "o:", color=f"C{c}", alpha=0.8, label=label)
+            ax.plot(x, b[order], "s--", color=f"C{c}",
+                    label=f"{r['sensitivity']} ({r['records']} rec.)")  # fmt: skip
+        ax.set_xticks(x, [names[i] for i in order], rotation=60, fontsize=8)
         ax.set_title(f"T$_1$ = {t:g} s")
         ax.set_ylabel("mean COV over speeds [-]")
         ax.grid(alpha=0.3)
@@ -701,6 +680,10 @@ def sensitivity_figure(rows: Sequence[dict[str, Any]], ref: Any, alts: Sequence[
         fontsize=10,
     )
     return fig
+
+
+def _nan(x: float | None) -> float:
+    return math.nan if x is None else float(x)
 
 
 class _warnings_off:
@@ -816,7 +799,7 @@ def reduce_reproduction(
         plt.close(fig)
         written.append("figures/paper-limits.png")
         if sens:
-            fig = sensitivity_figure(sens, res, [alt for _, _, alt in sensitivities])
+            fig = sensitivity_figure(sens)
             fig.savefig(fig_dir / "sensitivity.png", dpi=110)
             plt.close(fig)
             written.append("figures/sensitivity.png")
@@ -978,6 +961,11 @@ def subset_rankings(res: Any, n_bootstrap: int = 1000, seed: int = 0) -> list[di
     return out
 
 
+def _top3_cell(top3: Sequence[dict[str, Any]]) -> str:
+    """ "PA 0.156 (0.61), Sa0.2 0.186 (0), …": measure, mean COV, chance of ranking first."""
+    return ", ".join(f"{x['measure']} {_num(x['mean_cov'])} ({_num(x['p_best'])})" for x in top3)
+
+
 def subsets_markdown(rows: Sequence[dict[str, Any]]) -> str:
     lines = [
         "| T1 | records and speeds | smallest mean COV (chance of ranking first) | the paper's "
@@ -985,9 +973,7 @@ def subsets_markdown(rows: Sequence[dict[str, Any]]) -> str:
         "|---|---|---|---|",
     ]
     for r in rows:
-        top = ", ".join(
-            f"{x['measure']} {_num(x['mean_cov'])} ({_num(x['p_best'])})" for x in r["top3"]
-        )
+        top = _top3_cell(r["top3"])
         paper = (
             f"{r['paper_measure']}: {r['paper_rank']} ({_num(r['paper_p_best'])})"
             if r["paper_measure"]
@@ -1106,6 +1092,9 @@ def sensitivity_comparison(
             "rank_correlation": _spearman(a["mean_cov"], b["mean_cov"]),
             "reference_mean_cov": _f(np.nanmean(a["mean_cov"])),
             "mean_cov": _f(np.nanmean(b["mean_cov"])),
+            # every measure's mean COV over the shared speeds (the sensitivity figure's lines)
+            "reference_mean_covs": {m: _f(a["mean_cov"][i]) for i, m in enumerate(ref.measures)},
+            "mean_covs": {m: _f(b["mean_cov"][i]) for i, m in enumerate(ref.measures)},
             "paper_measure": paper,
             "reference_paper_rank": None if paper is None else a["order"].index(paper) + 1,
             "paper_rank": None if paper is None else b["order"].index(paper) + 1,
@@ -1153,9 +1142,6 @@ def sensitivity_markdown(rows: Sequence[dict[str, Any]]) -> str:
         "|---|---|---|---|---|---|---|---|",
     ]
 
-    def top(t: Sequence[dict[str, Any]]) -> str:
-        return ", ".join(f"{x['measure']} {_num(x['mean_cov'])} ({_num(x['p_best'])})" for x in t)
-
     for r in rows:
         lr = r["limit_ratio"]
         ratio = (
@@ -1169,8 +1155,8 @@ def sensitivity_markdown(rows: Sequence[dict[str, Any]]) -> str:
             else "—"
         )
         lines.append(
-            f"| {r['sensitivity']} | {r['period_s']:g} s | {top(r['reference_top3'])} | "
-            f"{top(r['top3'])} | {_num(r['rank_correlation'])} | "
+            f"| {r['sensitivity']} | {r['period_s']:g} s | {_top3_cell(r['reference_top3'])} | "
+            f"{_top3_cell(r['top3'])} | {_num(r['rank_correlation'])} | "
             f"{_num(r['reference_mean_cov'])} → {_num(r['mean_cov'])} | {paper} | {ratio} |"
         )
     return "\n".join(lines)
@@ -1192,7 +1178,7 @@ def realization_noise(res: Any, n_bootstrap: int = 1000, seed: int = 0) -> list[
     with their chance of ranking first, the mean within-record COV over the realizations of
     the same measures and of all 15, and the measures whose between-record COV does not exceed
     their within-record COV at some speed (``rq rank``'s *noise dominated*)."""
-    from railquake_cli.reduce.cov import within_record_cov
+    from railquake_cli.reduce.cov import noise_dominated, within_record_cov
 
     if res.realizations <= 1 or res.realization_measures is None:
         raise InputError(f"{res.path}: not a study with realizations (K > 1)")
@@ -1204,9 +1190,8 @@ def realization_noise(res: Any, n_bootstrap: int = 1000, seed: int = 0) -> list[
         r = _period_ranking(res, mask, [float(v) for v in res.speeds_kmh], float(t),
                             n_bootstrap, seed)  # fmt: skip
         within = np.nanmean(wc[:, k, :], axis=0)
-        noisy = [m for i, m in enumerate(res.measures)
-                 if np.any(np.isfinite(between[:, k, i]) & np.isfinite(wc[:, k, i])
-                           & (between[:, k, i] <= wc[:, k, i]))]  # fmt: skip
+        at_some_speed = np.any(noise_dominated(between[:, k, :], wc[:, k, :]), axis=0)
+        noisy = [m for i, m in enumerate(res.measures) if at_some_speed[i]]
         rows.append(
             {
                 "period_s": float(t),

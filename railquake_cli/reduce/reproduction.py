@@ -962,7 +962,7 @@ def subset_rankings(res: Any, n_bootstrap: int = 1000, seed: int = 0) -> list[di
 
 
 def _top3_cell(top3: Sequence[dict[str, Any]]) -> str:
-    """ "PA 0.156 (0.61), Sa0.2 0.186 (0), …": measure, mean COV, chance of ranking first."""
+    """A top-3 cell, e.g. PA 0.156 (0.61), Sa0.2 0.186 (0): measure, mean COV, chance first."""
     return ", ".join(f"{x['measure']} {_num(x['mean_cov'])} ({_num(x['p_best'])})" for x in top3)
 
 

@@ -146,6 +146,26 @@ def wheel_name(index: int, wheelsets_per_car: int = 4) -> str:
     return f"car{car + 1}/ws{ws + 1}/{'LR'[side]}"
 
 
+def _one_blas_thread(fn):
+    """Run ``fn`` with the BLAS libraries (numpy's and scipy's OpenBLAS/MKL) on one thread.
+
+    A case's set-up does its linear algebra there (the bridge's eigen-solve, the car's K̂⁻¹, the
+    Newton matrix), and a multi-threaded BLAS sums in another order: with two threads instead of
+    one a run's max Q/P moves by ~1e-12 (tests/test_blas_threads.py). The numbers must not depend
+    on the environment's OMP_NUM_THREADS / OPENBLAS_NUM_THREADS, the backend (a Dask worker sets
+    no such variable) or whether the library is called through the CLI (which sets them to 1), so
+    the set-up pins the thread count itself. Costs about 1 ms per call."""
+
+    @functools.wraps(fn)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        from threadpoolctl import threadpool_limits
+
+        with threadpool_limits(limits=1, user_api="blas"):
+            return fn(*args, **kwargs)
+
+    return wrapper
+
+
 @functools.lru_cache(maxsize=16)
 def _bridge_cached(bridge_params, period_s: float, n_spans: int) -> BridgeModel:
     return build_bridge(bridge_params, period_s, n_spans)
@@ -195,6 +215,7 @@ def _check_positive(name: str, value: float) -> None:
 class PreparedCase:
     """A case (record, speed, T1, window) ready to run at any PGA."""
 
+    @_one_blas_thread
     def __init__(
         self,
         params: ModelParams,
@@ -606,6 +627,7 @@ def prepare_case(
     )
 
 
+@_one_blas_thread
 def bridge_alone_response(
     params: ModelParams,
     record_accel_g: NDArray[np.float64],

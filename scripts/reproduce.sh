@@ -7,7 +7,7 @@
 # skipped unless FRESH=1. Options (environment): JOBS (workers, default 2), PERIODS (the slices
 # to run, default all ten in the order of PERIOD_ORDER), MAX_TIME (stop a slice after this long,
 # e.g. 50m; rerun to continue), FRESH=1 (recompute every slice), SENSITIVITY (the sensitivity
-# studies to run after the slices, default "window-arias realizations nearfield"; "" for none;
+# studies to run after the slices, default "window-arias realizations nearfield bumpstops"; "" for none;
 # "small-magnitude" needs third-party records in records/small-magnitude/).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -48,14 +48,15 @@ done
 # the sensitivity studies (docs/reproduction.md, "Sensitivity runs"): name:config; each is
 # exported to $DOCS/sensitivity/<name>/ when complete and compared with the slices by the
 # reduction; SENSITIVITY="" skips them, SENSITIVITY="window-arias" runs only that one
-SENSITIVITY=${SENSITIVITY-"window-arias realizations nearfield"}
+SENSITIVITY=${SENSITIVITY-"window-arias realizations nearfield bumpstops"}
 for name in $SENSITIVITY; do
   case $name in
     window-arias) cfg=configs/reproduce-window.yaml ;;
     realizations) cfg=configs/reproduce-realizations.yaml ;;
     nearfield) cfg=configs/reproduce-nearfield.yaml ;;
     small-magnitude) cfg=configs/reproduce-small-magnitude.yaml ;;
-    *) echo "reproduce: unknown sensitivity study $name (window-arias, realizations, nearfield, small-magnitude)" >&2; exit 2 ;;
+    bumpstops) cfg=configs/reproduce-bumpstops.yaml ;;
+    *) echo "reproduce: unknown sensitivity study $name (window-arias, realizations, nearfield, bumpstops, small-magnitude)" >&2; exit 2 ;;
   esac
   if [ "$name" = small-magnitude ] && [ ! -d records/small-magnitude ]; then
     echo "reproduce: small-magnitude needs its records in records/small-magnitude/ (not shipped; $DOCS/sensitivity/small-magnitude-records.csv lists where each is); skipped" >&2

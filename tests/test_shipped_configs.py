@@ -75,3 +75,16 @@ def test_the_small_magnitude_sensitivity_study_and_its_catalogue():
     small = load_study(CONFIGS / "reproduce-small-magnitude.yaml")
     assert small.shape == (52, 3, 3) and small.params == ref.params
     assert small.config.search == ref.config.search and small.config.window == ref.config.window
+
+
+def test_the_bumpstop_sensitivity_changes_only_the_stops():
+    import dataclasses
+
+    ref = load_study(CONFIGS / "reference.yaml")
+    stops = load_study(CONFIGS / "reproduce-bumpstops.yaml")
+    assert stops.shape == (44, 3, 3)
+    assert stops.params.train.lateral_bumpstop_clearance_m == 0.04
+    assert ref.params.train.lateral_bumpstop_clearance_m is None
+    same_train = dataclasses.replace(stops.params.train, lateral_bumpstop_clearance_m=None)
+    assert dataclasses.replace(stops.params, train=same_train) == ref.params
+    assert stops.config.search == ref.config.search and stops.config.window == ref.config.window

@@ -1006,6 +1006,8 @@ SENSITIVITY_STUDIES = (
     ("small-magnitude", "records: 52 real PEER components of 17 M 5.2–6.5 events (the paper's "
      "lower magnitude bin), not the 44 far-field ones (M 6.5–7.6)"),
     ("nearfield", "records: the 28 near-field no-pulse components, not the 44 far-field ones"),
+    ("bumpstops", "train: a secondary lateral bump stop per bogie (40 mm free play, 1e6 N/m; "
+     "unsourced placeholder values), not none"),
 )  # fmt: skip
 
 

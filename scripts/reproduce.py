@@ -67,7 +67,12 @@ def main(argv: list[str]) -> int:
         doc = root.parent / "reproduction.md"
         if doc.is_file():
             update_document(
-                doc, done["claims"], done["subsets"], done["sensitivity"], done["realizations"]
+                doc,
+                done["claims"],
+                done["subsets"],
+                done["sensitivity"],
+                done["realizations"],
+                done["censoring"],
             )
         harmonic(root, doc)
         verdicts: dict[str, int] = {}

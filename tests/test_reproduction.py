@@ -138,7 +138,7 @@ def test_committed_reduction_matches_the_committed_slices(tmp_path):
         sensitivities=read_sensitivities(DOCS / "sensitivity"),
         realizations=read_export(k3) if (k3 / "cases.csv").is_file() else None,
     )
-    names = ["claims.json", "ranking.json", "subsets.json", "sensitivity.json"]
+    names = ["claims.json", "ranking.json", "subsets.json", "sensitivity.json", "censoring.json"]
     if "realizations.json" in done["written"]:
         names.append("realizations.json")
     for name in names:
@@ -178,6 +178,10 @@ def test_the_documents_claims_table_is_the_committed_claims():
 
         table = text.split(REALIZATIONS_BEGIN, 1)[1].split(REALIZATIONS_END, 1)[0].strip()
         assert table == realizations_markdown(json.loads((DOCS / "realizations.json").read_text()))
+    from railquake_cli.reduce.reproduction import CENSORING_BEGIN, CENSORING_END, censoring_markdown
+
+    table = text.split(CENSORING_BEGIN, 1)[1].split(CENSORING_END, 1)[0].strip()
+    assert table == censoring_markdown(json.loads((DOCS / "censoring.json").read_text()))
 
 
 @pytest.mark.skipif(not (DOCS / "cases" / "T0.3").is_dir(), reason="no committed T0.3 slice")

@@ -39,6 +39,16 @@ def harmonic(root: Path, doc: Path) -> None:
     if (sens / "harmonic" / "cases.csv").is_file():
         spectra = reduce(sens / "harmonic")
         (sens / "harmonic-threshold.json").write_text(json.dumps(spectra, indent=1) + "\n")
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        from benchmarks.harmonic.threshold import threshold_figure
+
+        fig = threshold_figure(spectra, 0.1)
+        fig.savefig(root / "figures" / "harmonic-threshold.png", dpi=110)
+        plt.close(fig)
     folders = sorted((sens / "harmonic-resonant").glob("T*/cases.csv"))
     if folders:
         cmp = compare_resonant([f.parent for f in folders], root / "limits.csv")

@@ -326,6 +326,51 @@ def compare_resonant(folders: list[Path], limits_csv: Path) -> dict[str, Any]:
     }
 
 
+FIGURE_MEASURES = ("PA", "Sa0.2", "PV", "VSI", "HI", "PSD", "PD")
+
+
+def threshold_figure(doc: dict[str, Any], period_s: float = 0.1) -> Any:
+    """The threshold spectra at one bridge period (from :func:`reduce`'s document): each
+    measure's value at the limit against the frequency, divided by its geometric mean over the
+    band, one panel per speed — a flat line is a measure at which the train derails whatever
+    the frequency. matplotlib is imported here (lazily)."""
+    import matplotlib.pyplot as plt
+
+    rows = [r for r in doc["spectra"] if abs(r["period_s"] - period_s) < 1e-9]
+    lo, hi = doc["band_hz"]
+    fig, axes = plt.subplots(1, len(rows), figsize=(4.0 * len(rows), 3.8), sharey=True,
+                             constrained_layout=True)  # fmt: skip
+    axes = np.atleast_1d(axes)
+    for ax, r in zip(axes, rows, strict=True):
+        for m in FIGURE_MEASURES:
+            pts = sorted((float(f), x) for f, x in r["threshold"][m].items() if x > 0)
+            if len(pts) < 2:
+                continue
+            f = np.array([p[0] for p in pts])
+            x = np.array([p[1] for p in pts])
+            band = (f >= lo - 1e-9) & (f <= hi + 1e-9)
+            ref = math.exp(float(np.mean(np.log(x[band])))) if band.any() else float(x[0])
+            ax.plot(f, x / ref, marker="o", ms=3, label=m)
+        ax.axvspan(lo, hi, color="0.9", zorder=0)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlim(0.08, 10.0)
+        ticks = [0.1, 0.2, 0.5, 1, 2, 5, 10]
+        ax.set_xticks(ticks, [f"{t:g}" for t in ticks])
+        ax.set_xticks([], minor=True)
+        ax.set_xlabel("frequency of the sine [Hz]")
+        ax.set_title(f"{r['speed_kmh']:g} km/h", fontsize=10)
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].set_ylabel(f"value at the limit / its mean over {lo:g}–{hi:g} Hz")
+    axes[-1].legend(fontsize=8, loc="best")
+    fig.suptitle(
+        f"The train's threshold spectra: steady sines, T1 = {period_s:g} s bridge, 8-car CRH2\n"
+        "(benchmarks/harmonic/threshold.py; a flat line: derails at that value at any frequency)",
+        fontsize=10,
+    )
+    return fig
+
+
 def resonant_markdown(doc: dict[str, Any]) -> str:
     """The comparison as a Markdown table (docs/reproduction.md), the measures by how constant
     their ratio is over the narrow-band periods (the width of its 5–95 % range, least first)."""

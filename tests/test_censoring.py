@@ -68,3 +68,28 @@ def test_censoring_rows_on_the_committed_slices():
     assert row["lognormal_cov_limits_only"]["PA"] == pytest.approx(np.mean(covs), rel=1e-12)
     # with the censored cases put back the estimate stays a finite, positive COV
     assert 0 < row["lognormal_cov_with_censored"]["PA"] < 1
+
+
+@pytest.mark.skipif(not (CASES / "T1.9").is_dir(), reason="no committed slices")
+def test_c9_is_the_period_of_the_largest_psd_limit_over_half_to_two_seconds():
+    """C9 ('PSD's limit rises with the period to 1.1 s, then falls'): its value is the median
+    over speeds of the period, among those run from 0.5 to 1.9 s, of the largest median PSD
+    limit — recomputed here from docs/reproduction/limits.csv."""
+    import csv
+    import json
+
+    docs = CASES.parent
+    with open(docs / "limits.csv", newline="") as fh:
+        rows = [r for r in csv.DictReader(fh) if r["measure"] == "PSD"]
+    by_speed: dict[float, dict[float, float]] = {}
+    for r in rows:
+        t = float(r["period_s"])
+        if 0.5 - 1e-9 <= t <= 1.9 + 1e-9 and r["median"]:
+            by_speed.setdefault(float(r["speed_kmh"]), {})[t] = float(r["median"])
+    peaks = [max(d, key=d.get) for d in by_speed.values()]
+    c9 = next(
+        c for c in json.loads((docs / "claims.json").read_text()) if c["id"] == "C9 PSD (median)"
+    )
+    if c9["value"] is None:
+        pytest.skip("C9 not computable on the committed slices")
+    assert c9["value"] == pytest.approx(float(np.median(peaks)))

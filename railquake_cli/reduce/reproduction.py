@@ -532,29 +532,34 @@ def _limit_claims(
             out.append(_claim_row(f"C8 HI period ({kind})",
                            "HI's limit increases with the period in 0.1–0.5 s (conclusion 4)",
                            "slope over period", None, "not run yet"))  # fmt: skip
-        # PSD: rises with period to 1.1 s, then falls (0.5–1.3 s)
-        psd_ps = [p for p in (0.5, 0.7, 0.9, 1.1, 1.3) if round(p, 6) in have]
+        # PSD: rises with the period to 1.1 s, then falls: the period of the largest limit over
+        # 0.5–1.9 s must lie in 0.9–1.3 s (a peak at 1.3 s counts only when a longer period
+        # was run and is below it, which the argmax over the whole range ensures)
+        band = (0.5, 0.7, 0.9, 1.1, 1.3)
+        psd_ps = [p for p in (*band, 1.5, 1.7, 1.9) if round(p, 6) in have]
         mp = m_idx["PSD"]
-        if len(psd_ps) >= 3:
+        n_band = sum(p in band for p in psd_ps)
+        if n_band >= 3 and max(psd_ps) > 1.3:
             k = ks(psd_ps)
             x_p = np.array(psd_ps)
             b = boot(lambda w, k=k, fn=fn, x_p=x_p, mp=mp: float(np.nanmedian(x_p[
                 np.argmax(fn(w[:, :, k, mp], axis=0), axis=1)])))  # fmt: skip
-            missing = [p for p in (0.5, 0.7, 0.9, 1.1, 1.3) if p not in psd_ps]
+            missing = [p for p in band if p not in psd_ps]
             verdict = ("agree" if float(b["lo"]) >= 0.9 and float(b["hi"]) <= 1.3 else
                        "disagree" if float(b["hi"]) < 0.9 or float(b["lo"]) > 1.3 else
                        "cannot tell")  # fmt: skip
             out.append(_claim_row(f"C9 PSD ({kind})",
                            "PSD's limit rises with the period to 1.1 s, then falls (Section 5)",
-                           f"period of the largest {kind} PSD limit in 0.5–1.3 s, median over "
-                           "speeds [s]", b, verdict + (" (partial)" if missing else ""),
+                           f"period of the largest {kind} PSD limit over T1 = 0.5–1.9 s, median "
+                           "over speeds [s] (the paper's: 1.1 s)", b,
+                           verdict + (" (partial)" if missing else ""),
                            ("periods not run yet: " + ", ".join(f"{p:g}" for p in missing))
                            if missing else ""))  # fmt: skip
         else:
             out.append(_claim_row(f"C9 PSD ({kind})",
                            "PSD's limit rises with the period to 1.1 s, then falls (Section 5)",
                            "period of the largest PSD limit", None, "not run yet",
-                           "needs ≥ 3 of T1 = 0.5–1.3 s"))  # fmt: skip
+                           "needs ≥ 3 of T1 = 0.5–1.3 s and one above"))  # fmt: skip
         # PD: independent of speed above 1.7 s (speeds below 400 km/h)
         pd_ps = [p for p in (1.7, 1.9) if round(p, 6) in have]
         md = m_idx["PD"]

@@ -40,10 +40,14 @@ from __future__ import annotations
 import json
 import math
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from railquake_cli.measures import MEASURE_NAMES, MEASURE_UNITS
+from railquake_cli.reduce.export import measure_column
 
 FREQUENCIES_HZ = (0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 1.4, 2.0, 2.8, 4.0, 5.6, 8.0)
 SPEEDS_KMH = (150, 250, 350)
@@ -51,11 +55,9 @@ PERIODS_S = (0.1, 0.9, 1.5)
 DT_S = 0.005
 STEADY_S = 10.0
 RAMP_S = 2.0
-MEASURES = ("PA", "PV", "PD", "Sa0.2", "Sa1.0", "SaT1", "SvT1", "SdT1", "PSA", "PSV", "PSD",
-            "AI", "CAV", "VSI", "HI")  # fmt: skip
-UNITS = {"PA": "g", "PV": "m/s", "PD": "m", "Sa0.2": "g", "Sa1.0": "g", "SaT1": "g",
-         "SvT1": "m/s", "SdT1": "m", "PSA": "g", "PSV": "m/s", "PSD": "m", "AI": "m/s",
-         "CAV": "m/s", "VSI": "m", "HI": "m"}  # fmt: skip
+MEASURES = tuple(MEASURE_NAMES)  # the project's 15, in its order
+UNITS = dict(MEASURE_UNITS)
+COLUMNS = {m: measure_column(m, MEASURE_UNITS[m]) for m in MEASURE_NAMES}  # rq export's names
 
 
 def ramp_steady_s(freq_hz: float) -> tuple[float, float]:
@@ -104,6 +106,24 @@ def record_id(freq_hz: float) -> str:
     return f"SINE_{freq_hz:04.1f}Hz".replace(".", "p")
 
 
+def _study_text(
+    name: str, comment: str, records: str, speeds: Sequence[float], periods: Sequence[float]
+) -> str:
+    """A study file with the reference method (configs/reference.yaml: 8-car CRH2, Q/P 0.8,
+    bisection of 8 halvings on [0, 1 g], censored at the bound, no zero run)."""
+    return (
+        f"# {comment} (benchmarks/harmonic/threshold.py)\n"
+        f"name: {name}\n"
+        f"records:\n{records}"
+        f"speeds_kmh: {list(speeds)}\n"
+        f"periods_s: {list(periods)}\n"
+        "train:\n  cars: 8\n"
+        "criterion:\n  derailment_coefficient: 0.8\n"
+        "search:\n  method: bisection\n  steps: 8\n  pga_max_g: 1.0\n"
+        "  on_safe_at_bound: censor\n  check_zero: false\n"
+    )
+
+
 def write_records(folder: Path) -> Path:
     """The AT2 files and the study file (folder/harmonic.yaml); returns the study's path."""
     folder.mkdir(parents=True, exist_ok=True)
@@ -111,16 +131,13 @@ def write_records(folder: Path) -> Path:
         write_at2(folder / f"{record_id(f)}.AT2", harmonic_accel_g(f), DT_S, f"sine {f:g} Hz")
     study = folder / "harmonic.yaml"
     study.write_text(
-        "# the reference method (configs/reference.yaml) on steady harmonic ground motions\n"
-        "# (benchmarks/harmonic/threshold.py)\n"
-        "name: harmonic-threshold\n"
-        "records:\n  - source: peer:.\n"
-        f"speeds_kmh: {list(SPEEDS_KMH)}\n"
-        f"periods_s: {list(PERIODS_S)}\n"
-        "train:\n  cars: 8\n"
-        "criterion:\n  derailment_coefficient: 0.8\n"
-        "search:\n  method: bisection\n  steps: 8\n  pga_max_g: 1.0\n"
-        "  on_safe_at_bound: censor\n  check_zero: false\n"
+        _study_text(
+            "harmonic-threshold",
+            "the reference method (configs/reference.yaml) on steady harmonic ground motions",
+            "  - source: peer:.\n",
+            SPEEDS_KMH,
+            PERIODS_S,
+        )
     )
     return study
 
@@ -141,15 +158,13 @@ def write_resonant(folder: Path) -> list[Path]:
         write_at2(folder / f"{rid}.AT2", harmonic_accel_g(f), DT_S, f"sine {f:.4g} Hz = 1/T1")
         study = folder / f"resonant-T{T1:.1f}.yaml"
         study.write_text(
-            "# the reference method on a sine at the bridge's frequency (benchmarks/harmonic)\n"
-            f"name: resonant-T{T1:.1f}\n"
-            f"records:\n  - source: peer:.\n    ids: [{rid}]\n"
-            f"speeds_kmh: {list(GRID_SPEEDS_KMH)}\n"
-            f"periods_s: [{T1}]\n"
-            "train:\n  cars: 8\n"
-            "criterion:\n  derailment_coefficient: 0.8\n"
-            "search:\n  method: bisection\n  steps: 8\n  pga_max_g: 1.0\n"
-            "  on_safe_at_bound: censor\n  check_zero: false\n"
+            _study_text(
+                f"resonant-T{T1:.1f}",
+                "the reference method on a sine at the bridge's frequency",
+                f"  - source: peer:.\n    ids: [{rid}]\n",
+                GRID_SPEEDS_KMH,
+                [T1],
+            )
         )
         studies.append(study)
     return studies
@@ -197,7 +212,7 @@ def reduce(export: Path, band_hz: tuple[float, float] = BAND_HZ) -> dict[str, An
 
     df = pd.read_csv(export / "cases.csv")
     df["freq_hz"] = _freq(df["record"])
-    cols = {m: c for m in MEASURES for c in df.columns if c.split("_")[0] == m}
+    cols = COLUMNS
     out: dict[str, Any] = {
         "frequencies_hz": list(FREQUENCIES_HZ),
         "band_hz": list(band_hz),
@@ -268,7 +283,7 @@ def compare_resonant(folders: list[Path], limits_csv: Path) -> dict[str, Any]:
     res = pd.concat([pd.read_csv(f / "cases.csv") for f in folders], ignore_index=True)
     res = res[res["state"] == "done"]
     lim = pd.read_csv(limits_csv)
-    cols = {m: c for m in MEASURES for c in res.columns if c.split("_")[0] == m}
+    cols = COLUMNS
     rows = []
     for m in MEASURES:
         g = lim[lim["measure"] == m][["speed_kmh", "period_s", "median"]]

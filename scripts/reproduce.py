@@ -83,6 +83,7 @@ def main(argv: list[str]) -> int:
                 done["sensitivity"],
                 done["realizations"],
                 done["censoring"],
+                done["second_sample"],
             )
         harmonic(root, doc)
         verdicts: dict[str, int] = {}

@@ -139,8 +139,9 @@ def test_committed_reduction_matches_the_committed_slices(tmp_path):
         realizations=read_export(k3) if (k3 / "cases.csv").is_file() else None,
     )
     names = ["claims.json", "ranking.json", "subsets.json", "sensitivity.json", "censoring.json"]
-    if "realizations.json" in done["written"]:
-        names.append("realizations.json")
+    for name in ("realizations.json", "claims-nearfield.json"):
+        if name in done["written"]:
+            names.append(name)
     for name in names:
         _numbers_equal(
             json.loads((DOCS / name).read_text()), json.loads((tmp_path / name).read_text()), name
@@ -182,6 +183,16 @@ def test_the_documents_claims_table_is_the_committed_claims():
 
     table = text.split(CENSORING_BEGIN, 1)[1].split(CENSORING_END, 1)[0].strip()
     assert table == censoring_markdown(json.loads((DOCS / "censoring.json").read_text()))
+    if (DOCS / "claims-nearfield.json").is_file():
+        from railquake_cli.reduce.reproduction import (
+            SECOND_SAMPLE_BEGIN,
+            SECOND_SAMPLE_END,
+            second_sample_markdown,
+        )
+
+        table = text.split(SECOND_SAMPLE_BEGIN, 1)[1].split(SECOND_SAMPLE_END, 1)[0].strip()
+        rows = json.loads((DOCS / "claims-nearfield.json").read_text())
+        assert table == second_sample_markdown(rows)
 
 
 @pytest.mark.skipif(not (DOCS / "cases" / "T0.3").is_dir(), reason="no committed T0.3 slice")
@@ -232,3 +243,52 @@ def test_sensitivity_comparison_of_a_slice_with_itself_and_with_changed_limits()
     assert np.allclose(ref_line.get_ydata(), a[order], rtol=1e-12)
     assert np.allclose(alt_line.get_ydata(), b[order], rtol=1e-12)
     assert [t.get_text() for t in ax.get_xticklabels()] == [alt.measures[i] for i in order]
+
+
+@pytest.mark.skipif(not (DOCS / "cases" / "T1.9").is_dir(), reason="no committed slices")
+def test_second_sample_claims_of_the_grid_against_part_of_itself_and_a_noisier_copy():
+    """The grid against its own records at 150 and 350 km/h: every claim both compute has the
+    same value, interval and verdict on both sides (the reference is cut to the sample's speeds
+    and periods); C1's statistic is the mean slope of the COV over those two speeds, computed
+    here by hand. A copy with every COV tripled (the values scattered more) moves C2a's fraction
+    of COVs above 0.25 up."""
+    import dataclasses
+
+    from railquake_cli.reduce.reproduction import (
+        second_sample_claims,
+        second_sample_markdown,
+    )
+
+    ref = read_slices(DOCS / "cases")
+    j = [int(np.flatnonzero(ref.speeds_kmh == v)[0]) for v in (150.0, 350.0)]
+    k = [int(np.flatnonzero(np.isclose(ref.periods_s, t))[0]) for t in (0.3, 0.9, 1.5)]
+    alt = dataclasses.replace(
+        ref,
+        speeds_kmh=ref.speeds_kmh[j],
+        periods_s=ref.periods_s[k],
+        state=ref.state[:, j][:, :, k],
+        measure_values=ref.measure_values[:, j][:, :, k],
+    )
+    rows = second_sample_claims(ref, alt, n_boot=100)
+    ids = [r["id"] for r in rows]
+    assert "C1" in ids and "C2a" in ids and "C7 0.9 s" in ids and "C7 1.1 s" not in ids
+    for r in rows:
+        assert r["reference"] == r["sample"] and r["same_verdict"], r["id"]
+        assert r["speeds_kmh"] == [150.0, 350.0] and r["periods_s"] == pytest.approx(
+            [0.3, 0.9, 1.5]
+        )
+    v = np.where((alt.state == 1)[..., None], alt.measure_values, np.nan)
+    cov = np.nanstd(v, axis=0, ddof=1) / np.nanmean(v, axis=0)  # (speed, period, measure)
+    slope = (cov[1] - cov[0]) / 2.0  # per 100 km/h
+    c1 = next(r for r in rows if r["id"] == "C1")
+    assert c1["sample"]["value"] == pytest.approx(float(np.nanmean(slope)), rel=1e-9)
+
+    rng = np.random.default_rng(3)
+    noisy = np.asarray(alt.measure_values, float) * rng.lognormal(
+        0.0, 0.6, alt.measure_values.shape
+    )
+    rows2 = second_sample_claims(ref, dataclasses.replace(alt, measure_values=noisy), n_boot=100)
+    c2 = next(r for r in rows2 if r["id"] == "C2a")
+    assert c2["sample"]["value"] > c2["reference"]["value"]
+    table = second_sample_markdown(rows2)
+    assert table.count("\n") == len(rows2) + 1 and "| C2a |" in table

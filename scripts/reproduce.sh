@@ -23,10 +23,17 @@ mkdir -p "$OUT" "$DOCS/cases"
 # complete, export it to DEST (rq export --csv); when a MAX_TIME stop left cases pending, stop
 # here (exit 0: run make reproduce again to continue)
 run_export() {
-  local name=$1 cfg=$2 dest=$3 fresh=() pending
+  local name=$1 cfg=$2 dest=$3 fresh=() pending rc=0
   if [ -n "${FRESH:-}" ] && [ -f "$OUT/$name.h5" ]; then fresh=(--fresh); fi
+  # exit 1 means a case failed: it is recorded in the results file (state failed, its reason)
+  # and exported as such, so the study goes on; anything else (bad input, locked) stops here
   "$RQ" run "$cfg" -o "$OUT/$name.h5" -j "$JOBS" -q --log "$OUT/$name.log" \
-    ${MAX_TIME:+--max-time "$MAX_TIME"} "${fresh[@]}"
+    ${MAX_TIME:+--max-time "$MAX_TIME"} "${fresh[@]}" || rc=$?
+  if [ "$rc" -eq 1 ]; then
+    echo "reproduce: $name has failed cases (recorded; rq status $OUT/$name.h5 lists them)" >&2
+  elif [ "$rc" -ne 0 ]; then
+    exit "$rc"
+  fi
   pending=$("$RQ" status "$OUT/$name.h5" --json | "$PY" -c 'import json,sys; print(json.load(sys.stdin)["cases_pending"])')
   if [ "$pending" != "0" ]; then
     echo "reproduce: $name stopped with $pending cases pending; run make reproduce again" >&2

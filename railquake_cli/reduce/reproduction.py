@@ -648,29 +648,41 @@ def paper_limits_figure(res: Any, subtitle: str = "") -> Any:
 
 def sensitivity_figure(rows: Sequence[dict[str, Any]]) -> Any:
     """The sensitivity studies beside the reference slices, from :func:`sensitivity_comparison`'s
-    rows: per period a study holds, every measure's mean COV over the shared speeds, ordered by
-    the reference's (black); each study in colour, with the reference on its own speeds and
-    records (dotted) where those differ."""
+    rows: per period a study holds (five panels a row), every measure's mean COV over the
+    shared speeds, ordered by the reference's (black); each study in its own colour (the same
+    in every panel), with the reference on its own speeds and records (dotted, once per distinct
+    line) where those differ."""
     from matplotlib.figure import Figure
 
     periods = sorted({float(r["period_s"]) for r in rows})
-    fig = Figure(figsize=(max(8.0, 4.2 * len(periods) + 1.0), 4.6), layout="constrained")
-    axes = fig.subplots(1, max(1, len(periods)), squeeze=False)[0]
+    studies = list(dict.fromkeys(str(r["sensitivity"]) for r in rows))
+    n = max(1, len(periods))
+    ncols = min(5, n)
+    nrows = -(-n // ncols)
+    fig = Figure(figsize=(max(8.0, 4.2 * ncols + 1.0), 4.6 * nrows + 0.4), layout="constrained")
+    grid = fig.subplots(nrows, ncols, squeeze=False)
+    axes = list(grid.ravel())
+    for ax in axes[len(periods) :]:
+        ax.set_visible(False)
     for ax, t in zip(axes, periods, strict=False):
         here = [r for r in rows if float(r["period_s"]) == t]
         names = list(here[0]["reference_mean_covs"])
         first = np.array([_nan(here[0]["reference_mean_covs"][m]) for m in names])
         order = np.argsort(first)
         x = np.arange(order.size)
-        for c, r in enumerate(here):
+        drawn: list[NDArray[np.float64]] = []
+        for r in here:
+            c = studies.index(str(r["sensitivity"]))
             a = np.array([_nan(r["reference_mean_covs"][m]) for m in names])
             b = np.array([_nan(r["mean_covs"][m]) for m in names])
             label = (f"reference ({r['reference_records']} rec.; "
                      f"{', '.join(f'{v:g}' for v in r['speeds_kmh'])} km/h)")  # fmt: skip
-            if c == 0:
+            if not drawn:
                 ax.plot(x, a[order], "ko-", lw=2, label=label)
-            elif not np.allclose(a, first, equal_nan=True):
+                drawn.append(a)
+            elif not any(np.allclose(a, d, equal_nan=True) for d in drawn):
                 ax.plot(x, a[order], "o:", color=f"C{c}", alpha=0.8, label=label)
+                drawn.append(a)
             ax.plot(x, b[order], "s--", color=f"C{c}",
                     label=f"{r['sensitivity']} ({r['records']} rec.)")  # fmt: skip
         ax.set_xticks(x, [names[i] for i in order], rotation=60, fontsize=8)

@@ -250,8 +250,8 @@ def test_second_sample_claims_of_the_grid_against_part_of_itself_and_a_noisier_c
     """The grid against its own records at 150 and 350 km/h: every claim both compute has the
     same value, interval and verdict on both sides (the reference is cut to the sample's speeds
     and periods); C1's statistic is the mean slope of the COV over those two speeds, computed
-    here by hand. A copy with every COV tripled (the values scattered more) moves C2a's fraction
-    of COVs above 0.25 up."""
+    here by hand. A copy with log-normal noise on every value (the values scattered more) moves
+    C2a's fraction of COVs above 0.25 up."""
     import dataclasses
 
     from railquake_cli.reduce.reproduction import (

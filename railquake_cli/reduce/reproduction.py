@@ -1421,16 +1421,18 @@ SECOND_SAMPLE_BEGIN = (
 SECOND_SAMPLE_END = "<!-- end of second-sample claims table -->"
 
 
-def _at_speeds(res: Any, speeds: Sequence[float]) -> Any:
-    """What :func:`claims` reads of ``res`` (values, states, axes), at ``speeds`` only."""
+def _subgrid(res: Any, speeds: Sequence[float], periods: Sequence[float]) -> Any:
+    """What :func:`claims` reads of ``res`` (values, states, axes), at ``speeds`` × ``periods``
+    only (each present in ``res``)."""
     from types import SimpleNamespace
 
     j = [int(np.flatnonzero(np.isclose(res.speeds_kmh, v))[0]) for v in speeds]
+    k = [int(np.flatnonzero(np.isclose(res.periods_s, t))[0]) for t in periods]
     return SimpleNamespace(
-        measure_values=np.asarray(res.measure_values)[:, j],
-        state=np.asarray(res.state)[:, j],
+        measure_values=np.asarray(res.measure_values)[:, j][:, :, k],
+        state=np.asarray(res.state)[:, j][:, :, k],
         speeds_kmh=np.asarray(res.speeds_kmh, dtype=float)[j],
-        periods_s=np.asarray(res.periods_s, dtype=float),
+        periods_s=np.asarray(res.periods_s, dtype=float)[k],
         measures=tuple(res.measures),
     )
 
@@ -1444,20 +1446,10 @@ def second_sample_claims(
     one row per claim both produce, in :func:`claims` order, with ``same_verdict``."""
     speeds = [float(v) for v in alt.speeds_kmh if np.any(np.isclose(ref.speeds_kmh, v))]
     periods = [float(t) for t in alt.periods_s if np.any(np.isclose(ref.periods_s, t))]
-    if len(speeds) < 1 or len(periods) < 1:
+    if not speeds or not periods:
         return []
-    k_ref = [int(np.flatnonzero(np.isclose(ref.periods_s, t))[0]) for t in periods]
-    k_alt = [int(np.flatnonzero(np.isclose(alt.periods_s, t))[0]) for t in periods]
-
-    def cut(res: Any, ks: list[int]) -> Any:
-        r = _at_speeds(res, speeds)
-        r.measure_values = r.measure_values[:, :, ks]
-        r.state = r.state[:, :, ks]
-        r.periods_s = r.periods_s[ks]
-        return r
-
-    a = claims(cut(ref, k_ref), n_boot, seed)
-    b = {c["id"]: c for c in claims(cut(alt, k_alt), n_boot, seed)}
+    a = claims(_subgrid(ref, speeds, periods), n_boot, seed)
+    b = {c["id"]: c for c in claims(_subgrid(alt, speeds, periods), n_boot, seed)}
 
     def part(c: dict[str, Any]) -> dict[str, Any]:
         return {k: c.get(k) for k in ("value", "ci90", "verdict", "rq_best", "rq_best_p")}

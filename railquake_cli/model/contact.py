@@ -129,6 +129,78 @@ def wheelset_forces(
     return Fy, Fz, Mphi, Mpsi, QL, QR, PL, PR, Fy
 
 
+@numba.njit(cache=True, error_model="numpy", fastmath={"reassoc", "contract"})
+def wheelset_forces_batch(
+    n: int,
+    st: NDArray[np.float64],
+    rail: NDArray[np.float64],
+    speed: float,
+    cp: NDArray[np.float64],
+    out: NDArray[np.float64],
+) -> None:
+    """:func:`wheelset_forces` for ``n`` wheelsets at once, branch-free so that the loop over the
+    wheelsets vectorises. ``st`` rows: y, z, φ, ψ, ẏ, φ̇, ψ̇ (7, ≥ n); ``rail`` rows: y_rL, y_rR,
+    z_rL, z_rR, ẏ_rail (5, ≥ n); ``out`` rows: Fy, Fz, Mφ, Mψ, Q_L, Q_R, P_L, P_R (8, ≥ n)."""
+    r0 = cp[CP_R0]
+    lam = cp[CP_LAM]
+    b0 = cp[CP_B0]
+    G = cp[CP_G]
+    f11 = cp[CP_F11]
+    f22 = cp[CP_F22]
+    f23 = cp[CP_F23]
+    f33 = cp[CP_F33]
+    mu = cp[CP_MU]
+    gap = cp[CP_GAP]
+    kfl = cp[CP_KFL]
+    flh = cp[CP_FLH]
+    for g in range(n):
+        y = st[0, g]
+        phi = st[2, g]
+        vpsi = st[6, g]
+        dyL = y - rail[0, g]
+        dyR = y - rail[1, g]
+        dL = rail[2, g] - st[1, g] - b0 * phi + lam * dyL
+        dR = rail[3, g] - st[1, g] + b0 * phi - lam * dyR
+        uL = max(dL, 0.0) / G
+        uR = max(dR, 0.0) / G
+        PL = uL * math.sqrt(uL)  # (δ/G)^1.5, zero when the wheel lifts
+        PR = uR * math.sqrt(uR)
+        xxL = -lam * dyL / r0 - b0 * vpsi / speed
+        xxR = lam * dyR / r0 + b0 * vpsi / speed
+        xy = (st[4, g] + r0 * st[5, g] - rail[4, g]) / speed - st[3, g]
+        sp = vpsi / speed
+        FxL = -f11 * xxL
+        FxR = -f11 * xxR
+        Fy0 = -f22 * xy - f23 * sp
+        Mz0 = f23 * xy - f33 * sp
+        # Shen–Hedrick–Elkins factors (as _she_factor, with selects instead of branches)
+        fL = math.sqrt(FxL * FxL + Fy0 * Fy0)
+        fR = math.sqrt(FxR * FxR + Fy0 * Fy0)
+        mL = mu * PL
+        mR = mu * PR
+        bL = fL / mL
+        bR = fR / mR
+        eL = 1.0 - bL / 3.0 + bL * bL / 27.0 if bL <= 3.0 else 1.0 / bL
+        eR = 1.0 - bR / 3.0 + bR * bR / 27.0 if bR <= 3.0 else 1.0 / bR
+        eL = 1.0 if fL <= 0.0 else eL
+        eR = 1.0 if fR <= 0.0 else eR
+        eL = 0.0 if mL <= 0.0 else eL
+        eR = 0.0 if mR <= 0.0 else eR
+        flL = kfl * (dyL - gap) if (dyL > gap and dL > -flh) else 0.0
+        flR = kfl * (-dyR - gap) if (-dyR > gap and dR > -flh) else 0.0
+        FyTL = Fy0 * eL - lam * PL - flL
+        FyTR = Fy0 * eR + lam * PR + flR
+        Fy = FyTL + FyTR
+        out[0, g] = Fy
+        out[1, g] = PL + PR
+        out[2, g] = b0 * (PL - PR) + r0 * Fy
+        out[3, g] = -b0 * FxL * eL + b0 * FxR * eR + Mz0 * eL + Mz0 * eR
+        out[4, g] = -FyTL
+        out[5, g] = FyTR
+        out[6, g] = PL
+        out[7, g] = PR
+
+
 def wheelset_forces_numpy(
     y: NDArray[np.float64],
     z: NDArray[np.float64],

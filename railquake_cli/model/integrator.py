@@ -41,6 +41,7 @@ from railquake_cli.model.contact import (
     CP_P0,
     QP_LIFTED,
     wheelset_forces,
+    wheelset_forces_batch,
     wheelset_forces_numpy,
 )
 
@@ -486,6 +487,9 @@ def run_kernel_numba(
     wsu = np.zeros(nwd)
     wsv = np.zeros(nwd)
     Qw = np.zeros(2 * n_ws)
+    ws_st = np.zeros((7, n_ws))
+    ws_rail = np.zeros((5, n_ws))
+    ws_out = np.zeros((8, n_ws))
     Pw = np.zeros(2 * n_ws)
     Hw = np.zeros(n_ws)
     dyw = np.zeros(n_ws)
@@ -778,33 +782,44 @@ def run_kernel_numba(
                         th += g_st[g, n] * qk
                         thd += g_st[g, n] * qdk
                     y_rail = w - h_r * th
-                    vy_rail = wd - h_r * thd
-                    yrL = y_rail + g_irr[g, 0]
-                    yrR = y_rail + g_irr[g, 1]
-                    zrL = v + (e_t + b0) * th + g_irr[g, 2]
-                    zrR = v + (e_t - b0) * th + g_irr[g, 3]
                     j0 = 4 * w_i
-                    Fy, Fz, Mphi, Mpsi, QL, QR, PL, PR, H = wheelset_forces(
-                        wsu[j0], wsu[j0 + 1], wsu[j0 + 2], wsu[j0 + 3],
-                        wsv[j0], wsv[j0 + 2], wsv[j0 + 3],
-                        yrL, yrR, zrL, zrR, vy_rail, speed, cp,
-                    )  # fmt: skip
-                    dd = max(
-                        max(abs(Fy - Fc_new[c, j0]), abs(Fz - Fc_new[c, j0 + 1])),
-                        max(abs(Mphi - Fc_new[c, j0 + 2]), abs(Mpsi - Fc_new[c, j0 + 3])),
-                    )
-                    if dd > dF:
-                        dF = dd
-                    Fcalc[c, j0] = Fy
-                    Fcalc[c, j0 + 1] = Fz
-                    Fcalc[c, j0 + 2] = Mphi
-                    Fcalc[c, j0 + 3] = Mpsi
-                    Qw[2 * g] = QL
-                    Qw[2 * g + 1] = QR
-                    Pw[2 * g] = PL
-                    Pw[2 * g + 1] = PR
-                    Hw[g] = H
-                    dyw[g] = wsu[j0] - 0.5 * (yrL + yrR)
+                    ws_st[0, g] = wsu[j0]
+                    ws_st[1, g] = wsu[j0 + 1]
+                    ws_st[2, g] = wsu[j0 + 2]
+                    ws_st[3, g] = wsu[j0 + 3]
+                    ws_st[4, g] = wsv[j0]
+                    ws_st[5, g] = wsv[j0 + 2]
+                    ws_st[6, g] = wsv[j0 + 3]
+                    ws_rail[0, g] = y_rail + g_irr[g, 0]
+                    ws_rail[1, g] = y_rail + g_irr[g, 1]
+                    ws_rail[2, g] = v + (e_t + b0) * th + g_irr[g, 2]
+                    ws_rail[3, g] = v + (e_t - b0) * th + g_irr[g, 3]
+                    ws_rail[4, g] = wd - h_r * thd
+            # the contact law of every wheelset at once (a loop that vectorises)
+            wheelset_forces_batch(n_ws, ws_st, ws_rail, speed, cp, ws_out)
+            for g in range(n_ws):
+                c = g // n_ws_car
+                j0 = 4 * (g - c * n_ws_car)
+                Fy = ws_out[0, g]
+                Fz = ws_out[1, g]
+                Mphi = ws_out[2, g]
+                Mpsi = ws_out[3, g]
+                dd = max(
+                    max(abs(Fy - Fc_new[c, j0]), abs(Fz - Fc_new[c, j0 + 1])),
+                    max(abs(Mphi - Fc_new[c, j0 + 2]), abs(Mpsi - Fc_new[c, j0 + 3])),
+                )
+                if dd > dF:
+                    dF = dd
+                Fcalc[c, j0] = Fy
+                Fcalc[c, j0 + 1] = Fz
+                Fcalc[c, j0 + 2] = Mphi
+                Fcalc[c, j0 + 3] = Mpsi
+                Qw[2 * g] = ws_out[4, g]
+                Qw[2 * g + 1] = ws_out[5, g]
+                Pw[2 * g] = ws_out[6, g]
+                Pw[2 * g + 1] = ws_out[7, g]
+                Hw[g] = Fy
+                dyw[g] = ws_st[0, g] - 0.5 * (ws_rail[0, g] + ws_rail[1, g])
             n_it += 1
             done = step < 0 or dF < tol or n_it >= max_iter
             if newton and not done:

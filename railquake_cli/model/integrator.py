@@ -176,6 +176,27 @@ def _bridge_loads(
             ft[sl, n] += g_st[g, n] * torque
 
 
+@numba.njit(cache=True, inline="always", fastmath={"reassoc", "contract"})
+def _bridge_base(k, theta, ag_th, a0, a1, a2, a3, Fb, gamma, q, qd, qdd, czw, inv_khat):  # noqa: PLR0913
+    """Mode k's Wilson-θ displacement at t + θΔt without the new loads."""
+    r = (1.0 - theta) * Fb[k] - gamma[k] * ag_th
+    r += a0 * q[k] + a2 * qd[k] + 2.0 * qdd[k]
+    r += czw[k] * (a1 * q[k] + 2.0 * qd[k] + a3 * qdd[k])
+    return r * inv_khat[k]
+
+
+@numba.njit(cache=True, inline="always", fastmath={"reassoc", "contract"})
+def _bridge_update(k, theta, dt, a4, a5, a6, a7, a8, baseb, Fb_new, inv_khat, q, qd, qdd, Fb):  # noqa: PLR0913
+    """Mode k's state at t + Δt from its base solution and the step's final load."""
+    ut = baseb[k] + theta * Fb_new[k] * inv_khat[k]
+    acc1 = a4 * (ut - q[k]) + a5 * qd[k] + a6 * qdd[k]
+    qnew = q[k] + dt * qd[k] + a8 * (acc1 + 2.0 * qdd[k])
+    qd[k] = qd[k] + a7 * (acc1 + qdd[k])
+    q[k] = qnew
+    qdd[k] = acc1
+    Fb[k] = Fb_new[k]
+
+
 @numba.njit(cache=True, inline="always")
 def _box_add(
     acc, vel, disp, w, u_step, m, half_m, even_m, n_track, va, vv, vd,
@@ -467,8 +488,14 @@ def run_kernel_numba(
     khat_b = np.empty(nm)
     cq = np.empty(nm)  # d q(t+Δt) / d F(t+Δt)
     cv = np.empty(nm)  # d q̇(t+Δt) / d F(t+Δt)
+    czw = np.empty(nm)  # 2ζω
+    inv_khat = np.empty(nm)
+    rng_lo = np.zeros(3, dtype=np.int64)
+    rng_hi = np.zeros(3, dtype=np.int64)
     for k in range(nm):
         khat_b[k] = omega[k] ** 2 + a0 + a1 * 2.0 * zeta[k] * omega[k]
+        czw[k] = 2.0 * zeta[k] * omega[k]
+        inv_khat[k] = 1.0 / khat_b[k]
         cq[k] = a8 * a4 * theta / khat_b[k]
         cv[k] = a7 * a4 * theta / khat_b[k]
 
@@ -628,18 +655,17 @@ def run_kernel_numba(
             s_lo_prev = s_lo
             s_hi_prev = s_hi
 
-        n_live = 0
-        for k in range(n_lat_modes):
-            live[n_live] = k
-            n_live += 1
+        # the live modes as contiguous index ranges (loops over them vectorise): the lateral
+        # modes, the vertical and the torsional modes of spans s_from..s_hi, then the
+        # observation point's modes outside those spans one by one (``live``)
         s_from = s_lo - 1 if s_lo > 0 else 0
-        for s in range(s_from, s_hi + 1):
-            for n in range(n_vert):
-                live[n_live] = vert_offset + s * n_vert + n
-                n_live += 1
-            for n in range(n_tors):
-                live[n_live] = tors_offset + s * n_tors + n
-                n_live += 1
+        rng_lo[0] = 0
+        rng_hi[0] = n_lat_modes
+        rng_lo[1] = vert_offset + s_from * n_vert
+        rng_hi[1] = vert_offset + (s_hi + 1) * n_vert
+        rng_lo[2] = tors_offset + s_from * n_tors
+        rng_hi[2] = tors_offset + (s_hi + 1) * n_tors
+        n_live = 0
         for i in range(n_obs_modes):
             k = obs_modes[i]
             if k < tors_offset:
@@ -650,9 +676,9 @@ def run_kernel_numba(
                 live[n_live] = k
                 n_live += 1
         if step < 0:
-            n_live = nm
-            for k in range(nm):
-                live[k] = k
+            n_live = 0
+            rng_hi[0] = nm
+            rng_lo[1] = rng_hi[1] = rng_lo[2] = rng_hi[2] = 0
 
         if step >= 0:
             ag0 = ag[step]
@@ -679,12 +705,13 @@ def run_kernel_numba(
                         acc += Khat_inv[i, j] * Rh[j]
                     base[c, i] = acc
             # bridge: base solution and the state at t+Δt it implies
+            ag_th = ag0 + theta * (ag1 - ag0)
+            for i_r in range(3):
+                for k in range(rng_lo[i_r], rng_hi[i_r]):
+                    baseb[k] = _bridge_base(k, theta, ag_th, a0, a1, a2, a3, Fb, gamma, q, qd, qdd, czw, inv_khat)
             for i_l in range(n_live):
                 k = live[i_l]
-                r = (1.0 - theta) * Fb[k] - gamma[k] * (ag0 + theta * (ag1 - ag0))
-                r += a0 * q[k] + a2 * qd[k] + 2.0 * qdd[k]
-                r += 2.0 * zeta[k] * omega[k] * (a1 * q[k] + 2.0 * qd[k] + a3 * qdd[k])
-                baseb[k] = r / khat_b[k]
+                baseb[k] = _bridge_base(k, theta, ag_th, a0, a1, a2, a3, Fb, gamma, q, qd, qdd, czw, inv_khat)
             for k in range(n_lat_modes):
                 acc1 = a4 * (baseb[k] - q[k]) + a5 * qd[k] + a6 * qdd[k]
                 qd1b[k] = qd[k] + a7 * (acc1 + qdd[k])
@@ -897,15 +924,11 @@ def run_kernel_numba(
                 for j in range(nwd):
                     Fc_prev[c, j] = Fc[c, j]
                     Fc[c, j] = Fc_new[c, j]
+            for i_r in range(3):
+                for k in range(rng_lo[i_r], rng_hi[i_r]):
+                    _bridge_update(k, theta, dt, a4, a5, a6, a7, a8, baseb, Fb_new, inv_khat, q, qd, qdd, Fb)
             for i_l in range(n_live):
-                k = live[i_l]
-                ut = baseb[k] + theta * Fb_new[k] / khat_b[k]
-                acc1 = a4 * (ut - q[k]) + a5 * qd[k] + a6 * qdd[k]
-                qnew = q[k] + dt * qd[k] + a8 * (acc1 + 2.0 * qdd[k])
-                qd[k] = qd[k] + a7 * (acc1 + qdd[k])
-                q[k] = qnew
-                qdd[k] = acc1
-                Fb[k] = Fb_new[k]
+                _bridge_update(live[i_l], theta, dt, a4, a5, a6, a7, a8, baseb, Fb_new, inv_khat, q, qd, qdd, Fb)
             stats[5] = s1
             bad = False
             for c in range(n_cars):

@@ -353,7 +353,7 @@ def _add_bumpstops(Rh, U, Vv, c, nd, n_stop, stop_g, clear, k, td):  # noqa: PLR
 
 # Reassociation lets LLVM vectorise the small dense products; NaN/inf semantics are kept (the
 # divergence check relies on NaN comparisons), so no "fast" flags beyond these two.
-@numba.njit(cache=True, fastmath={"reassoc", "contract"})
+@numba.njit(cache=True, error_model="numpy", fastmath={"reassoc", "contract"})
 def run_kernel_numba(
     n_steps: int,
     dt: float,

@@ -533,6 +533,9 @@ def run_kernel_numba(
     rowf = np.zeros(max_ar)
     fv = np.zeros((span_cover, max(n_vert, 1)))
     ft = np.zeros((span_cover, max(n_tors, 1)))
+    span_v = np.zeros((span_cover, max(n_vert, 1)))
+    span_t = np.zeros((span_cover, max(n_tors, 1)))
+    span_td = np.zeros((span_cover, max(n_tors, 1)))
     nsin = max(nll, max(n_vert, n_tors))
     g_span = np.zeros(n_ws, dtype=np.int64)
     g_xi = np.zeros(n_ws)
@@ -766,6 +769,24 @@ def run_kernel_numba(
                     rw[a] = rw_b[a]
                     rwd[a] = rwd_b[a]
             dF = 0.0
+            # vertical and torsional modal states of the spans under the train at t+Δt
+            for sl in range(ns):
+                s = s_lo + sl
+                for n in range(n_vert):
+                    k = vert_offset + s * n_vert + n
+                    qk = q1b[k]
+                    if step >= 0:
+                        qk += cq[k] * fv[sl, n]
+                    span_v[sl, n] = qk
+                for n in range(n_tors):
+                    k = tors_offset + s * n_tors + n
+                    qk = q1b[k]
+                    qdk = qd1b[k]
+                    if step >= 0:
+                        qk += cq[k] * ft[sl, n]
+                        qdk += cv[k] * ft[sl, n]
+                    span_t[sl, n] = qk
+                    span_td[sl, n] = qdk
             for c in range(n_cars):
                 # wheelset states at t+Δt
                 for j in range(nwd):
@@ -792,22 +813,12 @@ def run_kernel_numba(
                         wd += g_sl[g, n] * rwd[ns + 1 + sl * nll + n]
                     v = 0.0
                     for n in range(n_vert):
-                        k = vert_offset + s * n_vert + n
-                        qk = q1b[k]
-                        if step >= 0:
-                            qk += cq[k] * fv[sl, n]
-                        v += g_sv[g, n] * qk
+                        v += g_sv[g, n] * span_v[sl, n]
                     th = 0.0
                     thd = 0.0
                     for n in range(n_tors):
-                        k = tors_offset + s * n_tors + n
-                        qk = q1b[k]
-                        qdk = qd1b[k]
-                        if step >= 0:
-                            qk += cq[k] * ft[sl, n]
-                            qdk += cv[k] * ft[sl, n]
-                        th += g_st[g, n] * qk
-                        thd += g_st[g, n] * qdk
+                        th += g_st[g, n] * span_t[sl, n]
+                        thd += g_st[g, n] * span_td[sl, n]
                     y_rail = w - h_r * th
                     j0 = 4 * w_i
                     ws_st[0, g] = wsu[j0]

@@ -461,10 +461,10 @@ def run_kernel_numba(
     nll = n_lat_local
 
     # vehicle: K̂⁻¹ restricted to the wheelset rows and columns
-    Gws = np.empty((nwd, nwd))
+    thGws = np.empty((nwd, nwd))  # θ·G_ws
     for i in range(nwd):
         for j in range(nwd):
-            Gws[i, j] = Khat_inv[ws_dofs[i], ws_dofs[j]]
+            thGws[i, j] = theta * Khat_inv[ws_dofs[i], ws_dofs[j]]
 
     # C is sparse (suspension elements couple few DOFs): keep it in CSR form
     c_ptr = np.zeros(nd + 1, dtype=np.int64)
@@ -794,7 +794,7 @@ def run_kernel_numba(
                     if step >= 0:
                         ut = base[c, d]
                         for m in range(nwd):
-                            ut += theta * Gws[j, m] * Fc_new[c, m]
+                            ut += thGws[j, m] * Fc_new[c, m]
                         acc1 = a4 * (ut - U[c, d]) + a5 * Vv[c, d] + a6 * A[c, d]
                         wsv[j] = Vv[c, d] + a7 * (acc1 + A[c, d])
                         wsu[j] = U[c, d] + dt * Vv[c, d] + a8 * (acc1 + 2.0 * A[c, d])

@@ -91,7 +91,7 @@ def main(results_dir: Path, out_dir: Path) -> None:
                 "median_limit_g": float(np.median(r.limit_pga_g[:, 0, k][done])),
                 "vs_reference": _compare(r, ref, k),
                 "vs_default": _compare(r, dflt, k),
-                "cov": {m: float(c) for m, c in zip(measures, cov)},
+                "cov": {m: float(c) for m, c in zip(measures, cov, strict=True)},
                 "measures_by_cov": order,
                 "cov_rank_correlation_with_reference": float(
                     scipy.stats.spearmanr(cov, cov_ref).statistic

@@ -352,7 +352,10 @@ def _add_bumpstops(Rh, U, Vv, c, nd, n_stop, stop_g, clear, k, td):  # noqa: PLR
 
 
 # Reassociation lets LLVM vectorise the small dense products; NaN/inf semantics are kept (the
-# divergence check relies on NaN comparisons), so no "fast" flags beyond these two.
+# divergence check relies on NaN comparisons), so no "fast" flags beyond these two. The numpy
+# error model drops Python's ZeroDivisionError checks, whose exits keep loops from vectorising;
+# every divisor here is a positive model constant (span, speed, mode counts, k̂) or a wheel load
+# at or above the lifted-wheel threshold.
 @numba.njit(cache=True, error_model="numpy", fastmath={"reassoc", "contract"})
 def run_kernel_numba(
     n_steps: int,
@@ -711,10 +714,14 @@ def run_kernel_numba(
             ag_th = ag0 + theta * (ag1 - ag0)
             for i_r in range(3):
                 for k in range(rng_lo[i_r], rng_hi[i_r]):
-                    baseb[k] = _bridge_base(k, theta, ag_th, a0, a1, a2, a3, Fb, gamma, q, qd, qdd, czw, inv_khat)
+                    baseb[k] = _bridge_base(
+                        k, theta, ag_th, a0, a1, a2, a3, Fb, gamma, q, qd, qdd, czw, inv_khat
+                    )
             for i_l in range(n_live):
                 k = live[i_l]
-                baseb[k] = _bridge_base(k, theta, ag_th, a0, a1, a2, a3, Fb, gamma, q, qd, qdd, czw, inv_khat)
+                baseb[k] = _bridge_base(
+                    k, theta, ag_th, a0, a1, a2, a3, Fb, gamma, q, qd, qdd, czw, inv_khat
+                )
             for k in range(n_lat_modes):
                 acc1 = a4 * (baseb[k] - q[k]) + a5 * qd[k] + a6 * qdd[k]
                 qd1b[k] = qd[k] + a7 * (acc1 + qdd[k])
@@ -937,9 +944,14 @@ def run_kernel_numba(
                     Fc[c, j] = Fc_new[c, j]
             for i_r in range(3):
                 for k in range(rng_lo[i_r], rng_hi[i_r]):
-                    _bridge_update(k, theta, dt, a4, a5, a6, a7, a8, baseb, Fb_new, inv_khat, q, qd, qdd, Fb)
+                    _bridge_update(
+                        k, theta, dt, a4, a5, a6, a7, a8, baseb, Fb_new, inv_khat, q, qd, qdd, Fb
+                    )
             for i_l in range(n_live):
-                _bridge_update(live[i_l], theta, dt, a4, a5, a6, a7, a8, baseb, Fb_new, inv_khat, q, qd, qdd, Fb)
+                k = live[i_l]
+                _bridge_update(
+                    k, theta, dt, a4, a5, a6, a7, a8, baseb, Fb_new, inv_khat, q, qd, qdd, Fb
+                )
             stats[5] = s1
             bad = False
             for c in range(n_cars):

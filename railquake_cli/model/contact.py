@@ -38,97 +38,6 @@ CP_MU, CP_GAP, CP_KFL, CP_P0, CP_LIFT, CP_FLH = 8, 9, 10, 11, 12, 13
 N_CP = 14
 
 
-@numba.njit(cache=True, inline="always", fastmath={"reassoc", "contract"})
-def _she_factor(f: float, mu_p: float) -> float:
-    """Shen–Hedrick–Elkins saturation factor ε = F'/F."""
-    if mu_p <= 0.0:
-        return 0.0
-    if f <= 0.0:
-        return 1.0
-    beta = f / mu_p
-    if beta <= 3.0:
-        return 1.0 - beta / 3.0 + beta * beta / 27.0
-    return 1.0 / beta
-
-
-@numba.njit(cache=True, fastmath={"reassoc", "contract"})
-def wheelset_forces(
-    y: float,
-    z: float,
-    phi: float,
-    psi: float,
-    vy: float,
-    vphi: float,
-    vpsi: float,
-    yrL: float,
-    yrR: float,
-    zrL: float,
-    zrR: float,
-    vyr: float,
-    speed: float,
-    cp: NDArray[np.float64],
-) -> tuple[float, float, float, float, float, float, float, float, float]:
-    """Contact forces on one wheelset.
-
-    Returns (Fy, Fz, Mphi, Mpsi, Q_L, Q_R, P_L, P_R, H): generalised forces on the wheelset's
-    y, z, φ, ψ DOFs [N, N·m], outward lateral wheel forces and vertical loads per wheel [N], and
-    the wheelset lateral force H = total lateral force from the rails on the wheelset [N].
-    """
-    r0 = cp[CP_R0]
-    lam = cp[CP_LAM]
-    b0 = cp[CP_B0]
-    dyL = y - yrL
-    dyR = y - yrR
-    dL = zrL - z - b0 * phi + lam * dyL
-    dR = zrR - z + b0 * phi - lam * dyR
-    G = cp[CP_G]
-    PL = 0.0
-    PR = 0.0
-    if dL > 0.0:
-        u = dL / G
-        PL = u * math.sqrt(u)  # (δ/G)^1.5
-    if dR > 0.0:
-        u = dR / G
-        PR = u * math.sqrt(u)
-    # creep
-    xxL = -lam * dyL / r0 - b0 * vpsi / speed
-    xxR = lam * dyR / r0 + b0 * vpsi / speed
-    xy = (vy + r0 * vphi - vyr) / speed - psi
-    sp = vpsi / speed
-    f11 = cp[CP_F11]
-    f22 = cp[CP_F22]
-    f23 = cp[CP_F23]
-    f33 = cp[CP_F33]
-    mu = cp[CP_MU]
-    FxL = -f11 * xxL
-    FxR = -f11 * xxR
-    Fy0 = -f22 * xy - f23 * sp
-    Mz0 = f23 * xy - f33 * sp
-    eL = _she_factor(math.sqrt(FxL * FxL + Fy0 * Fy0), mu * PL)
-    eR = _she_factor(math.sqrt(FxR * FxR + Fy0 * Fy0), mu * PR)
-    FxL *= eL
-    FxR *= eR
-    FyL = Fy0 * eL
-    FyR = Fy0 * eR
-    MzL = Mz0 * eL
-    MzR = Mz0 * eR
-    # flange
-    gap = cp[CP_GAP]
-    kfl = cp[CP_KFL]
-    flh = cp[CP_FLH]
-    flL = kfl * (dyL - gap) if (dyL > gap and dL > -flh) else 0.0
-    flR = kfl * (-dyR - gap) if (-dyR > gap and dR > -flh) else 0.0
-    FyTL = FyL - lam * PL - flL
-    FyTR = FyR + lam * PR + flR
-    Fy = FyTL + FyTR
-    Fz = PL + PR
-    Mphi = b0 * (PL - PR) + r0 * Fy
-    Mpsi = -b0 * FxL + b0 * FxR + MzL + MzR
-    QL = -FyTL
-    QR = FyTR
-    return Fy, Fz, Mphi, Mpsi, QL, QR, PL, PR, Fy
-
-
 @numba.njit(cache=True, error_model="numpy", fastmath={"reassoc", "contract"})
 def wheelset_forces_batch(
     n: int,
@@ -138,9 +47,11 @@ def wheelset_forces_batch(
     cp: NDArray[np.float64],
     out: NDArray[np.float64],
 ) -> None:
-    """:func:`wheelset_forces` for ``n`` wheelsets at once, branch-free so that the loop over the
-    wheelsets vectorises. ``st`` rows: y, z, φ, ψ, ẏ, φ̇, ψ̇ (7, ≥ n); ``rail`` rows: y_rL, y_rR,
-    z_rL, z_rR, ẏ_rail (5, ≥ n); ``out`` rows: Fy, Fz, Mφ, Mψ, Q_L, Q_R, P_L, P_R (8, ≥ n)."""
+    """The contact law (module docstring) for ``n`` wheelsets at once, branch-free so that the
+    loop over the wheelsets vectorises (the kernel's one implementation of the law; its numpy
+    twin is :func:`wheelset_forces_numpy`). ``st`` rows: y, z, φ, ψ, ẏ, φ̇, ψ̇ (7, ≥ n); ``rail``
+    rows: y_rL, y_rR, z_rL, z_rR, ẏ_rail (5, ≥ n); ``out`` rows: Fy, Fz, Mφ, Mψ, Q_L, Q_R, P_L,
+    P_R (8, ≥ n). The wheelset lateral force H is Fy."""
     r0 = cp[CP_R0]
     lam = cp[CP_LAM]
     b0 = cp[CP_B0]
@@ -173,7 +84,8 @@ def wheelset_forces_batch(
         FxR = -f11 * xxR
         Fy0 = -f22 * xy - f23 * sp
         Mz0 = f23 * xy - f33 * sp
-        # Shen–Hedrick–Elkins factors (as _she_factor, with selects instead of branches)
+        # Shen–Hedrick–Elkins saturation factors ε = F'/F (selects, not branches): 0 when the
+        # wheel carries no load, 1 without creep, else the cubic up to β = 3 and 1/β beyond
         fL = math.sqrt(FxL * FxL + Fy0 * Fy0)
         fR = math.sqrt(FxR * FxR + Fy0 * Fy0)
         mL = mu * PL
@@ -201,6 +113,40 @@ def wheelset_forces_batch(
         out[7, g] = PR
 
 
+@numba.njit(cache=True)
+def wheelset_forces(
+    y: float,
+    z: float,
+    phi: float,
+    psi: float,
+    vy: float,
+    vphi: float,
+    vpsi: float,
+    yrL: float,
+    yrR: float,
+    zrL: float,
+    zrR: float,
+    vyr: float,
+    speed: float,
+    cp: NDArray[np.float64],
+) -> tuple[float, float, float, float, float, float, float, float, float]:
+    """Contact forces on one wheelset (:func:`wheelset_forces_batch` for a single wheelset).
+
+    Returns (Fy, Fz, Mphi, Mpsi, Q_L, Q_R, P_L, P_R, H): generalised forces on the wheelset's
+    y, z, φ, ψ DOFs [N, N·m], outward lateral wheel forces and vertical loads per wheel [N], and
+    the wheelset lateral force H = total lateral force from the rails on the wheelset [N].
+    """
+    st = np.empty((7, 1))
+    st[0, 0], st[1, 0], st[2, 0], st[3, 0] = y, z, phi, psi
+    st[4, 0], st[5, 0], st[6, 0] = vy, vphi, vpsi
+    rail = np.empty((5, 1))
+    rail[0, 0], rail[1, 0], rail[2, 0], rail[3, 0], rail[4, 0] = yrL, yrR, zrL, zrR, vyr
+    out = np.empty((8, 1))
+    wheelset_forces_batch(1, st, rail, speed, cp, out)
+    o = out[:, 0]
+    return o[0], o[1], o[2], o[3], o[4], o[5], o[6], o[7], o[0]
+
+
 def wheelset_forces_numpy(
     y: NDArray[np.float64],
     z: NDArray[np.float64],
@@ -217,7 +163,7 @@ def wheelset_forces_numpy(
     speed: float,
     cp: NDArray[np.float64],
 ) -> tuple[NDArray[np.float64], ...]:
-    """Vectorised twin of :func:`wheelset_forces` over arrays of wheelsets."""
+    """Vectorised numpy twin of :func:`wheelset_forces_batch` over arrays of wheelsets."""
     r0, lam, b0, G = cp[CP_R0], cp[CP_LAM], cp[CP_B0], cp[CP_G]
     dyL = y - yrL
     dyR = y - yrR

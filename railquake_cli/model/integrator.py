@@ -681,10 +681,6 @@ def run_kernel_numba(
             if s < s_from or s > s_hi:
                 live[n_live] = k
                 n_live += 1
-        if step < 0:
-            n_live = 0
-            rng_hi[0] = nm
-            rng_lo[1] = rng_hi[1] = rng_lo[2] = rng_hi[2] = 0
 
         if step >= 0:
             ag0 = ag[step]

@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 
 from railquake_cli.reduce import reduce_study
-from railquake_cli.study.results import read_results
+from railquake_cli.results import read_results
 
 
 def main(before_json: str, after_h5: str, out_csv: str) -> None:

@@ -21,7 +21,7 @@ def lowpass_sensitivity(study_path: str, results_path: str, speed_kmh: float) ->
     from railquake_cli.measures import intensity_measures
     from railquake_cli.study.config import load_study
     from railquake_cli.study.engine import _load_records, as_stored, build_tasks, condition_motion
-    from railquake_cli.study.results import CASE_DONE, read_results
+    from railquake_cli.results import CASE_DONE, read_results
 
     study = load_study(study_path)
     res = read_results(results_path)

@@ -54,7 +54,7 @@ def ground_motion_at(
 
 def relative_peaks(path: str) -> dict[str, Any]:
     from railquake_cli.records import load_record
-    from railquake_cli.study.results import CASE_DONE, read_results
+    from railquake_cli.results import CASE_DONE, read_results
 
     res = read_results(path)
     n_rec, n_v, n_t = res.shape
@@ -82,7 +82,7 @@ def relative_peaks(path: str) -> dict[str, Any]:
 
 
 def cov_ranking(res: Any, rel: np.ndarray) -> dict[str, Any]:
-    from railquake_cli.study.results import CASE_DONE
+    from railquake_cli.results import CASE_DONE
 
     names = [*res.measures, "PV_rel", "PD_rel"]
     v = np.concatenate([np.asarray(res.measure_values, dtype=float), rel], axis=-1)

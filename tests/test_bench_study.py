@@ -17,7 +17,7 @@ from railquake_cli.study.bench import (  # noqa: E402
     throughput,
     writer_throughput,
 )
-from railquake_cli.study.results import read_results  # noqa: E402
+from railquake_cli.results import read_results  # noqa: E402
 
 TINY = """\
 name: tiny-bench

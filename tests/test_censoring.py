@@ -48,7 +48,7 @@ def test_degenerate_inputs():
 
 @pytest.mark.skipif(not (CASES / "T1.9").is_dir(), reason="no committed T1.9 slice")
 def test_censoring_rows_on_the_committed_slices():
-    from railquake_cli.study.results import CASE_CENSORED, CASE_DONE
+    from railquake_cli.results import CASE_CENSORED, CASE_DONE
 
     res = read_slices(CASES)
     rows = censoring_sensitivity(res)

@@ -22,8 +22,8 @@ from railquake_cli.study.engine import (
     condition_track,
     run_study,
 )
-from railquake_cli.study.lock import OutputLock
-from railquake_cli.study.results import (
+from railquake_cli.results.lock import OutputLock
+from railquake_cli.results import (
     CASE_CENSORED,
     CASE_DONE,
     CASE_FAILED,

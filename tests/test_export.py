@@ -18,8 +18,8 @@ from studies import run_study_text, tiny_study  # noqa: E402
 
 from railquake_cli.cli.main import cli  # noqa: E402
 from railquake_cli.records import RecordMeta  # noqa: E402
-from railquake_cli.reduce.export import measure_column  # noqa: E402
-from railquake_cli.study.results import (  # noqa: E402
+from railquake_cli.results.export import measure_column  # noqa: E402
+from railquake_cli.results import (  # noqa: E402
     CASE_CENSORED,
     CASE_DONE,
     CASE_FAILED,
@@ -286,7 +286,7 @@ def _check_csv(res: StudyResults, folder) -> None:
 @pytest.mark.slow
 @pytest.mark.parametrize("which", ["tiny", "tiny_k2", "synthetic"])
 def test_to_xarray_and_netcdf_hold_every_value(request, which, tmp_path):
-    from railquake_cli.reduce.export import write_netcdf
+    from railquake_cli.results.export import write_netcdf
 
     res = read_results(request.getfixturevalue(which))
     ds = res.to_xarray()
@@ -301,7 +301,7 @@ def test_to_xarray_and_netcdf_hold_every_value(request, which, tmp_path):
 @pytest.mark.slow
 @pytest.mark.parametrize("which", ["tiny", "tiny_k2", "synthetic"])
 def test_csv_holds_every_value(request, which, tmp_path):
-    from railquake_cli.reduce.export import write_csv
+    from railquake_cli.results.export import write_csv
 
     res = read_results(request.getfixturevalue(which))
     written = write_csv(res, tmp_path / "csv")

@@ -21,7 +21,7 @@ import pytest
 from test_results import _case, _create
 
 from railquake_cli.cli.main import cli
-from railquake_cli.study.results import CASE_DONE, ResultsWriter, read_results
+from railquake_cli.results import CASE_DONE, ResultsWriter, read_results
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "reliability.md"
 
@@ -474,7 +474,7 @@ def test_run_into_a_read_only_folder_exits_2(runner, tmp_path):
 
 
 def test_a_symlink_does_not_bypass_the_lock(runner, small, tmp_path):
-    from railquake_cli.study.lock import OutputLock
+    from railquake_cli.results.lock import OutputLock
 
     live = tmp_path / "c.h5"
     live.write_bytes(small.read_bytes())

@@ -1,8 +1,15 @@
-"""The layering rule of docs/architecture.md: the CLI parses and prints, the library computes.
+"""The layer order of docs/architecture.md (DESIGN.md §5), checked on the code's imports.
 
-No module of the library (everything under railquake_cli/ outside railquake_cli/cli/, except the
-``python -m railquake_cli`` entry point) imports the CLI layer or click, at the top or inside a
-function.
+Each layer of the library imports only the layers below it, at the top of a module or inside a
+function:
+
+    cli  →  report, bench  →  study  →  reduce  →  results  →  model, measures, records  →  errors
+
+(``errors.py`` and the package's ``__init__`` — ``G_MPS2``, ``__version__`` — are the bottom;
+layers on one tier do not import each other; ``__main__.py`` is the entry point above the CLI.)
+Besides: click only in the CLI; matplotlib only inside functions (lazily); no name starting with
+an underscore imported from another file of the package; the library never imports the research
+beside it (``research/``), and the research imports only the library's public names.
 """
 
 from __future__ import annotations
@@ -10,69 +17,178 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
-PACKAGE = Path(__file__).resolve().parent.parent / "railquake_cli"
-ALLOWED = {PACKAGE / "__main__.py"}
-FORBIDDEN = ("railquake_cli.cli", "click")
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+PACKAGE = ROOT / "railquake_cli"
+RESEARCH = ROOT / "research"
+
+TIER = {
+    "cli": 6,
+    "report": 5,
+    "bench": 5,
+    "study": 4,
+    "reduce": 3,
+    "results": 2,
+    "model": 1,
+    "measures": 1,
+    "records": 1,
+    "errors": 0,
+    "": 0,  # railquake_cli/__init__.py: G_MPS2, __version__
+}
+ENTRY = {"__main__"}
 
 
-def _forbidden(name: str) -> bool:
-    return any(name == f or name.startswith(f + ".") for f in FORBIDDEN)
-
-
-def _imported(tree: ast.AST, module: str) -> list[tuple[int, str]]:
-    """(line, module) of every import in ``tree`` (relative imports resolved from ``module``)."""
+def _imports(tree: ast.AST, module: str) -> list[tuple[int, str, bool]]:
+    """(line, module, at top level) of every import in ``tree``; relative imports resolved from
+    ``module``; ``from a import b`` gives ``a`` and ``a.b``."""
+    top = {id(n) for n in getattr(tree, "body", [])}
     out = []
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
-            out += [(node.lineno, alias.name) for alias in node.names]
+            out += [(node.lineno, alias.name, id(node) in top) for alias in node.names]
         elif isinstance(node, ast.ImportFrom):
             base = node.module or ""
             if node.level:
                 parent = module.split(".")[: -node.level]
                 base = ".".join(parent + ([base] if base else []))
-            out.append((node.lineno, base))
-            out += [(node.lineno, f"{base}.{alias.name}") for alias in node.names]
+            out.append((node.lineno, base, id(node) in top))
+            out += [(node.lineno, f"{base}.{a.name}", id(node) in top) for a in node.names]
     return out
 
 
-def _library_modules() -> list[Path]:
-    return sorted(
-        p for p in PACKAGE.rglob("*.py") if p not in ALLOWED and (PACKAGE / "cli") not in p.parents
-    )
+def _modules(root: Path) -> list[tuple[Path, str]]:
+    return [
+        (p, ".".join(p.relative_to(root.parent).with_suffix("").parts))
+        for p in sorted(root.rglob("*.py"))
+    ]
 
 
-def test_library_does_not_import_the_cli_or_click():
+def layer_of(module: str) -> str | None:
+    """The layer of a module name under railquake_cli (None: not the package's)."""
+    parts = module.split(".")
+    if parts[0] != "railquake_cli":
+        return None
+    return "" if len(parts) == 1 else parts[1]
+
+
+def layer_offences(module: str, imported: str) -> str | None:
+    """Why ``module`` may not import ``imported`` (None when it may)."""
+    a, b = layer_of(module), layer_of(imported)
+    if a is None or b is None or a in ENTRY:
+        return None
+    if b in ENTRY:
+        return "imports the entry point"
+    if b not in TIER:
+        # a name imported from the package's __init__ (``from railquake_cli import G_MPS2``)
+        if imported.count(".") == 1 and b not in TIER:
+            return None
+        return f"imports {imported}, a layer not in the order"
+    if a == b:
+        return None
+    if TIER[b] >= TIER[a]:
+        return f"({a}) imports {imported} ({b}): a layer imports only those below it"
+    return None
+
+
+def _parse(path: Path) -> ast.AST:
+    return ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+
+
+def test_every_layer_imports_only_those_below_it():
     offenders = []
-    for path in _library_modules():
-        rel = path.relative_to(PACKAGE.parent)
-        module = ".".join(rel.with_suffix("").parts)
-        tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
-        for line, name in _imported(tree, module):
-            if _forbidden(name):
-                offenders.append(f"{rel}:{line} imports {name}")
-    assert not offenders, "the library imports the CLI layer:\n" + "\n".join(sorted(set(offenders)))
+    for path, module in _modules(PACKAGE):
+        tree = _parse(path)
+        for line, name, _ in _imports(tree, module):
+            why = layer_offences(module, name)
+            if why:
+                offenders.append(f"{path.relative_to(ROOT)}:{line} {why}")
+    assert not offenders, "layer order broken:\n" + "\n".join(sorted(set(offenders)))
 
 
-def test_layer_check_sees_the_library():
-    modules = {p.relative_to(PACKAGE).as_posix() for p in _library_modules()}
-    assert {"report/build.py", "reduce/documents.py", "errors.py"} <= modules
-    assert not any(m.startswith("cli/") for m in modules) and "__main__.py" not in modules
+def test_click_only_in_the_cli_and_matplotlib_only_lazily():
+    offenders = []
+    for path, module in _modules(PACKAGE):
+        layer = layer_of(module)
+        for line, name, top in _imports(_parse(path), module):
+            head = name.split(".")[0]
+            if head == "click" and layer not in ("cli", "__main__"):
+                offenders.append(f"{path.relative_to(ROOT)}:{line} imports click")
+            if head == "matplotlib" and top:
+                offenders.append(f"{path.relative_to(ROOT)}:{line} imports matplotlib at the top")
+    assert not offenders, "\n".join(offenders)
 
 
-def test_layer_check_catches_imports():
+def _private_imports(root: Path) -> list[str]:
+    """``from railquake_cli.x import _y`` (or research's) where _y lives in another file."""
+    out = []
+    for path, module in _modules(root):
+        for node in ast.walk(_parse(path)):
+            if not isinstance(node, ast.ImportFrom) or node.level:
+                continue
+            src = node.module or ""
+            if src.split(".")[0] not in ("railquake_cli", "research"):
+                continue
+            for alias in node.names:
+                if alias.name.startswith("_") and not alias.name.startswith("__"):
+                    out.append(f"{path.relative_to(ROOT)}:{node.lineno} imports {src}.{alias.name}")
+    return out
+
+
+def test_no_private_name_crosses_a_file():
+    assert not _private_imports(PACKAGE), "\n".join(_private_imports(PACKAGE))
+
+
+def test_the_library_never_imports_the_research_or_the_scripts():
+    offenders = []
+    for path, module in _modules(PACKAGE):
+        for line, name, _ in _imports(_parse(path), module):
+            if name.split(".")[0] in ("research", "benchmarks", "scripts", "tests"):
+                offenders.append(f"{path.relative_to(ROOT)}:{line} imports {name}")
+    assert not offenders, "\n".join(offenders)
+
+
+@pytest.mark.skipif(not RESEARCH.is_dir(), reason="no research/ folder")
+def test_the_research_uses_public_names_only():
+    offenders = _private_imports(RESEARCH)
+    for path, module in _modules(RESEARCH) + [
+        (p, p.stem) for p in sorted((ROOT / "scripts").glob("*.py"))
+    ]:
+        for line, name, _ in _imports(_parse(path), module):
+            if any(part.startswith("_") and not part.startswith("__") for part in name.split(".")):
+                if name.split(".")[0] == "railquake_cli":
+                    offenders.append(f"{path.relative_to(ROOT)}:{line} imports {name}")
+    assert not offenders, "\n".join(sorted(set(offenders)))
+
+
+def test_the_order_check_catches_what_it_should():
     code = (
         "import click\n"
+        "from railquake_cli.results import read_results\n"
         "def f():\n"
         "    from railquake_cli.cli.output import warn\n"
-        "    from ..cli import results_cmd\n"
-        "    import railquake_cli.clinic\n"
+        "    from ..study import engine\n"
+        "    from railquake_cli.model.run import prepare_case\n"
+        "    from railquake_cli import G_MPS2\n"
     )
-    found = [n for _, n in _imported(ast.parse(code), "railquake_cli.report.build")]
-    bad = sorted({n for n in found if _forbidden(n)})
+    found = [n for _, n, _ in _imports(ast.parse(code), "railquake_cli.reduce.cov")]
+    bad = sorted({n for n in found if layer_offences("railquake_cli.reduce.cov", n)})
     assert bad == [
-        "click",
-        "railquake_cli.cli",
         "railquake_cli.cli.output",
         "railquake_cli.cli.output.warn",
-        "railquake_cli.cli.results_cmd",
+        "railquake_cli.study",
+        "railquake_cli.study.engine",
     ]
+    # side by side: the model does not import the measures; the results do not import reduce
+    assert layer_offences("railquake_cli.model.run", "railquake_cli.measures.spectrum")
+    assert layer_offences("railquake_cli.results.reader", "railquake_cli.reduce.cov")
+    assert layer_offences("railquake_cli.report.build", "railquake_cli.bench")
+    assert not layer_offences("railquake_cli.cli.main", "railquake_cli.report.documents")
+    tops = [t for _, n, t in _imports(ast.parse(code), "x") if n == "click"]
+    assert tops == [True]
+
+
+def test_the_check_sees_every_layer():
+    layers = {layer_of(m) for _, m in _modules(PACKAGE)}
+    assert set(TIER) | ENTRY >= layers, f"modules outside the order: {layers - set(TIER) - ENTRY}"
+    assert {"cli", "report", "bench", "study", "reduce", "results", "model"} <= layers

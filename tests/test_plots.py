@@ -11,7 +11,7 @@ import pytest
 from test_reduce_factory import build_known_results
 
 from railquake_cli.cli.main import cli
-from railquake_cli.reduce.plots import FIGURE_NAMES
+from railquake_cli.report.plots import FIGURE_NAMES
 
 
 @pytest.fixture(scope="module")
@@ -67,7 +67,7 @@ def test_plot_options(runner, known, tmp_path):
 
 def test_reduce_layer_does_not_import_matplotlib_or_study():
     code = (
-        "import sys, railquake_cli.reduce, railquake_cli.reduce.plots; "
+        "import sys, railquake_cli.reduce, railquake_cli.report.plots; "
         "bad = [m for m in sys.modules if m.startswith(('matplotlib', 'railquake_cli.study'))]; "
         "print(bad); sys.exit(1 if bad else 0)"
     )
@@ -78,8 +78,8 @@ def test_reduce_layer_does_not_import_matplotlib_or_study():
 def test_plot_and_rank_without_usable_cases(runner, tmp_path):
     from test_reduce_factory import _writer
 
-    from railquake_cli.reduce import CASE_CENSORED
-    from railquake_cli.study.results import CaseResult
+    from railquake_cli.results import CASE_CENSORED
+    from railquake_cli.results import CaseResult
 
     path = tmp_path / "censored.h5"
     w = _writer(path, "censored", 2, [300.0], [0.5, 1.0])
@@ -103,7 +103,7 @@ def test_selection_chart_uses_the_studys_cloud_chart_bins(tmp_path):
     from test_reduce_factory import _writer
 
     from railquake_cli.cli.results_cmd import selection_chart_data
-    from railquake_cli.study.results import read_results
+    from railquake_cli.results import read_results
 
     yaml_text = (
         "name: cloud\n"

@@ -13,11 +13,6 @@ from hypothesis.extra.numpy import arrays
 
 from railquake_cli.errors import InputError
 from railquake_cli.reduce import (
-    CASE_CENSORED,
-    CASE_DONE,
-    CASE_FAILED,
-    CASE_PENDING,
-    CASE_UNSAFE_AT_ZERO,
     check_against_limit,
     cov_table,
     fit_lognormal,
@@ -31,6 +26,13 @@ from railquake_cli.reduce import (
     reduce_study,
 )
 from railquake_cli.reduce.cov import CaseCounts, CovTable
+from railquake_cli.results import (
+    CASE_CENSORED,
+    CASE_DONE,
+    CASE_FAILED,
+    CASE_PENDING,
+    CASE_UNSAFE_AT_ZERO,
+)
 
 SPEEDS = [200.0, 300.0]
 PERIODS = [0.1, 0.3, 0.5]

@@ -16,8 +16,8 @@ import numpy as np
 
 from railquake_cli.measures import MEASURE_NAMES, MEASURE_UNITS, intensity_measures
 from railquake_cli.records import RecordMeta
-from railquake_cli.reduce import CASE_CENSORED, CASE_DONE, CASE_FAILED
-from railquake_cli.study.results import CaseResult, ResultsWriter, read_results
+from railquake_cli.results import CASE_CENSORED, CASE_DONE, CASE_FAILED
+from railquake_cli.results import CaseResult, ResultsWriter, read_results
 
 KNOWN_SPEEDS = [200.0, 300.0]
 KNOWN_PERIODS = [0.1, 0.3, 0.5, 0.7, 0.9]

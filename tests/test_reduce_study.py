@@ -13,7 +13,7 @@ from studies import run_study_text, tiny_study  # noqa: E402
 
 from railquake_cli.cli.main import cli  # noqa: E402
 from railquake_cli.records import read_at2, write_at2  # noqa: E402
-from railquake_cli.study.results import CASE_DONE, read_results  # noqa: E402
+from railquake_cli.results import CASE_DONE, read_results  # noqa: E402
 
 TINY = tiny_study("tiny-reduce")
 

@@ -20,8 +20,8 @@ pytest.importorskip("railquake_cli.model.run")
 from studies import run_study_text, tiny_study  # noqa: E402
 
 from railquake_cli.cli.main import cli  # noqa: E402
-from railquake_cli.reduce.plots import FIGURE_NAMES  # noqa: E402
-from railquake_cli.study.results import CASE_DONE, read_results  # noqa: E402
+from railquake_cli.report.plots import FIGURE_NAMES  # noqa: E402
+from railquake_cli.results import CASE_DONE, read_results  # noqa: E402
 
 TINY = tiny_study("tiny-report")
 
@@ -321,7 +321,7 @@ def test_fragility_table(report, tiny, runner):
 def test_figures_name_study_and_records(report):
     _, html, dom = report
     assert len(dom.find_all("figure")) == len(FIGURE_NAMES)
-    from railquake_cli.reduce.plots import study_caption
+    from railquake_cli.report.plots import study_caption
 
     assert study_caption("x", ["a", "a", "b"]) == "study x; 3 records: 2 of a, 1 of b"
     assert study_caption("", ["a"]) == "1 record of a"
@@ -448,8 +448,8 @@ def test_report_renders_in_chromium(report, tmp_path):
 def test_report_of_constructed_results_with_failed_and_censored_cases(runner, tmp_path):
     from test_reduce_factory import _writer, build_known_results
 
-    from railquake_cli.reduce import CASE_CENSORED
-    from railquake_cli.study.results import CaseResult
+    from railquake_cli.results import CASE_CENSORED
+    from railquake_cli.results import CaseResult
 
     known = build_known_results(tmp_path / "known.h5")
     out = tmp_path / "known.html"

@@ -22,7 +22,7 @@ from railquake_cli.reduce.reproduction import (  # noqa: E402
     reduce_reproduction,
     slice_study_text,
 )
-from railquake_cli.study.results import read_results  # noqa: E402
+from railquake_cli.results import read_results  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs" / "reproduction"

@@ -15,7 +15,7 @@ import pytest
 from railquake_cli.errors import ResultsError
 from railquake_cli.records import RecordMeta
 from railquake_cli.study.engine import as_stored
-from railquake_cli.study.results import (
+from railquake_cli.results import (
     CASE_CENSORED,
     CASE_DONE,
     CASE_FAILED,

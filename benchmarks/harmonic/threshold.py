@@ -47,7 +47,7 @@ from typing import Any
 import numpy as np
 
 from railquake_cli.measures import MEASURE_NAMES, MEASURE_UNITS
-from railquake_cli.reduce.export import measure_column
+from railquake_cli.results.export import measure_column
 
 FREQUENCIES_HZ = (0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 1.4, 2.0, 2.8, 4.0, 5.6, 8.0)
 SPEEDS_KMH = (150, 250, 350)

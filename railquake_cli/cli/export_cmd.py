@@ -1,6 +1,6 @@
 """``rq export``: a study's results as a labelled dataset (netCDF) or tidy CSV tables.
 
-The dataset and the CSV columns are built by :mod:`railquake_cli.reduce.export` and documented
+The dataset and the CSV columns are built by :mod:`railquake_cli.results.export` and documented
 in docs/results-format.md ("Export").
 """
 
@@ -51,7 +51,7 @@ def export_command(
     records.csv (the record metadata). Give exactly one of the two.
     """
     from railquake_cli.cli.results_cmd import load_results
-    from railquake_cli.reduce import CASE_CENSORED, CASE_DONE, CASE_FAILED, export
+    from railquake_cli.results import CASE_CENSORED, CASE_DONE, CASE_FAILED, export
 
     if (netcdf_out is None) == (csv_dir is None):
         raise InputError(

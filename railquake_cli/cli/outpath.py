@@ -46,7 +46,7 @@ def guard_output(
         The command creates a missing parent folder itself (checked: its first existing
         ancestor must be writable).
     """
-    from railquake_cli.study.results import is_results_file
+    from railquake_cli.results import is_results_file
 
     target = Path(path)
     where = f"{option} {target}"

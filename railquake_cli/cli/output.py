@@ -17,7 +17,7 @@ from typing import Any
 import click
 import numpy as np
 
-from railquake_cli.reduce.documents import jsonable as _jsonable
+from railquake_cli.report.documents import jsonable as _jsonable
 
 json_option = click.option("--json", "as_json", is_flag=True, help="Print one JSON document.")
 csv_option = click.option("--csv", "as_csv", is_flag=True, help="Print the table as CSV.")

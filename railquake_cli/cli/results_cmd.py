@@ -1,7 +1,7 @@
 """From a study's results to design limits: ``rq rank``, ``rq limits``, ``rq check``,
 ``rq track``, ``rq plot``.
 
-Each command loads the results file through :mod:`railquake_cli.study.results`, hands the arrays
+Each command loads the results file through :mod:`railquake_cli.results`, hands the arrays
 to :mod:`railquake_cli.reduce` and prints through :mod:`railquake_cli.cli.output`. The
 definitions of every number are in docs/reduce.md.
 """
@@ -27,7 +27,7 @@ from railquake_cli.cli.output import (
     warn,
 )
 from railquake_cli.errors import InputError, RecordError, ResultsError
-from railquake_cli.reduce.documents import (
+from railquake_cli.report.documents import (
     _interp_note,
     _measure_at,
     _within_record_cov,
@@ -37,11 +37,11 @@ from railquake_cli.reduce.documents import (
     reduce_results,
     stored_study,
 )
-from railquake_cli.reduce.documents import selection_chart_data as _selection_chart_data
+from railquake_cli.report.documents import selection_chart_data as _selection_chart_data
 
 if TYPE_CHECKING:
     from railquake_cli.records import SeriesKind
-    from railquake_cli.study.results import StudyResults
+    from railquake_cli.results import StudyResults
 
 RANK_EXAMPLE = "\b\nExample:\n  rq rank results.h5\n  rq rank results.h5 --speed 300 --json\n  rq rank results.h5 --csv > cov.csv"
 LIMITS_EXAMPLE = "\b\nExample:\n  rq limits --period 0.7 --results results.h5\n  rq limits --period 0.8 --speed 350 --json\n  rq limits --period 1.5 --measure PD --markdown > limits.md"
@@ -77,7 +77,7 @@ def resolve_results_path(option: str | None) -> Path:
 
 def load_results(path: str | Path) -> StudyResults:
     """Read a results file (ResultsError, exit 2, when it is missing or not one)."""
-    from railquake_cli.study.results import read_results
+    from railquake_cli.results import read_results
 
     res = read_results(path)
     _warn_about_cases(res)
@@ -85,7 +85,7 @@ def load_results(path: str | Path) -> StudyResults:
 
 
 def _warn_about_cases(res: StudyResults) -> None:
-    from railquake_cli.reduce import CASE_DONE, CASE_FAILED, CASE_PENDING
+    from railquake_cli.results import CASE_DONE, CASE_FAILED, CASE_PENDING
 
     n_pending = res.count(CASE_PENDING)
     if n_pending:
@@ -888,8 +888,8 @@ def track_command(
 
     from railquake_cli import G_MPS2
     from railquake_cli.records import write_at2, write_peer_series
-    from railquake_cli.reduce import CASE_DONE
-    from railquake_cli.study.results import STATE_NAMES
+    from railquake_cli.results import CASE_DONE
+    from railquake_cli.results import STATE_NAMES
 
     guard_outputs(
         (("-o", output), ("--velocity", velocity_out), ("--displacement", displacement_out)),
@@ -972,7 +972,7 @@ def track_command(
 
 
 def selection_chart_data(res: StudyResults) -> tuple[list[Any], str, Any]:
-    """:func:`railquake_cli.reduce.documents.selection_chart_data`, its warning printed."""
+    """:func:`railquake_cli.report.documents.selection_chart_data`, its warning printed."""
     return _selection_chart_data(res, on_warning=warn)
 
 
@@ -1044,7 +1044,7 @@ def plot_command(
     (--format). The fragility case is (--fragility-speed, --fragility-period), by default the
     middle studied speed and period, for that period's band measure.
     """
-    from railquake_cli.reduce import plots
+    from railquake_cli.report import plots
     from railquake_cli.reduce.limits import locate_period, locate_speed
 
     fmts = tuple(f.strip().lower() for f in formats.split(",") if f.strip())

@@ -105,12 +105,12 @@ def simulate(
         histories=want_hist,
     )
     if out_path:
-        from railquake_cli.study.runfile import write_run
+        from railquake_cli.results.runfile import write_run
 
         write_run(out_path, result, meta)
         info(f"rq: wrote {out_path}")
     if plot_path:
-        from railquake_cli.reduce.run_plot import plot_run
+        from railquake_cli.report.run_plot import plot_run
 
         crit = case.params.criterion.derailment_coefficient
         title = (

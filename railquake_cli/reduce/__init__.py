@@ -1,6 +1,7 @@
 """railquake_cli.reduce: from limit-state measures to design limits (DESIGN.md §1.5, §5).
 
-Pure functions over arrays (the CLI reads the results file and passes arrays in):
+Pure statistics over arrays: whatever reads files (the results reader, the commands, the
+report) passes the arrays in, and named results come back; nothing here opens a file:
 
 * :mod:`.cov` COV over records per (speed, period, measure), with case counts;
 * :mod:`.ranking` ranking per (speed, period) and per period (mean COV over speeds);
@@ -8,7 +9,10 @@ Pure functions over arrays (the CLI reads the results file and passes arrays in)
 * :mod:`.bands` the optimal contiguous period bands (exact dynamic programming);
 * :mod:`.limits` limit tables (minimum, percentiles, fragility), interpolation, checks;
 * :mod:`.fragility` lognormal fragility fits;
-* :mod:`.plots` the study's figures (matplotlib imported lazily, Agg backend).
+* :mod:`.summary` all of it for one study (:func:`reduce_study`).
+
+The case states these read are the results file's (:mod:`railquake_cli.results.schema`); the
+figures and the documents the commands print are the report's (:mod:`railquake_cli.report`).
 
 Definitions: docs/reduce.md.
 """
@@ -16,11 +20,6 @@ Definitions: docs/reduce.md.
 from railquake_cli.reduce.bands import Band, BandResult, band_for_period, optimal_bands
 from railquake_cli.reduce.bootstrap import CovBootstrap, bootstrap_cov
 from railquake_cli.reduce.cov import (
-    CASE_CENSORED,
-    CASE_DONE,
-    CASE_FAILED,
-    CASE_PENDING,
-    CASE_UNSAFE_AT_ZERO,
     CaseCounts,
     CovTable,
     cov_table,
@@ -41,11 +40,6 @@ from railquake_cli.reduce.ranking import PeriodRanking, rank_cov, rank_periods
 from railquake_cli.reduce.summary import StudyReduction, reduce_study
 
 __all__ = [
-    "CASE_CENSORED",
-    "CASE_DONE",
-    "CASE_FAILED",
-    "CASE_PENDING",
-    "CASE_UNSAFE_AT_ZERO",
     "Band",
     "BandResult",
     "CaseCounts",

@@ -19,20 +19,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from railquake_cli.errors import InputError
-
-# Case states as stored in the results file (docs/results-format.md). The study layer writes them;
-# the reduce layer only reads them (tests check the two agree).
-CASE_PENDING = 0
-"""Not run yet (a partial study)."""
-CASE_DONE = 1
-"""The search ended in a limit: the measures at the limit are valid."""
-CASE_CENSORED = 2
-"""Safe at the search's upper bound: no limit found below it."""
-CASE_FAILED = 3
-"""A run raised or did not converge."""
-CASE_UNSAFE_AT_ZERO = 4
-"""Unsafe without any earthquake (the train derails on the track irregularity alone)."""
-
+from railquake_cli.results.schema import (
+    CASE_CENSORED,
+    CASE_DONE,
+    CASE_FAILED,
+    CASE_PENDING,
+    CASE_UNSAFE_AT_ZERO,
+)
 
 @dataclass(frozen=True)
 class CaseCounts:

@@ -87,7 +87,7 @@ def _read_csv(path: Path) -> list[dict[str, str]]:
 
 def read_slices(folder: str | Path) -> Any:
     """Merge the exported slices under ``folder`` (``T*/cases.csv`` + ``records.csv``) into a
-    :class:`~railquake_cli.study.results.StudyResults` over their periods (sorted)."""
+    :class:`~railquake_cli.results.StudyResults` over their periods (sorted)."""
     root = Path(folder)
     slices = sorted(p for p in root.glob("T*") if (p / "cases.csv").is_file())
     if not slices:
@@ -97,7 +97,7 @@ def read_slices(folder: str | Path) -> Any:
 
 def read_export(folder: str | Path, name: str = "") -> Any:
     """One study exported by ``rq export --csv`` (``cases.csv`` + ``records.csv`` in
-    ``folder``) as a :class:`~railquake_cli.study.results.StudyResults`."""
+    ``folder``) as a :class:`~railquake_cli.results.StudyResults`."""
     root = Path(folder)
     if not (root / "cases.csv").is_file():
         raise InputError(f"{root}: no cases.csv (the output of `rq export --csv`)")
@@ -107,8 +107,8 @@ def read_export(folder: str | Path, name: str = "") -> Any:
 def _read_exports(root: Path, slices: Sequence[Path], name: str) -> Any:
     from railquake_cli.measures import MEASURE_NAMES, MEASURE_UNITS
     from railquake_cli.records import RecordMeta
-    from railquake_cli.reduce.export import measure_column
-    from railquake_cli.study.results import STATE_NAMES, StudyResults
+    from railquake_cli.results.export import measure_column
+    from railquake_cli.results import STATE_NAMES, StudyResults
 
     rows: list[dict[str, str]] = []
     for s in slices:
@@ -247,7 +247,7 @@ def _read_realizations(
 
 def _done_values(res: Any) -> NDArray[np.float64]:
     """(n_rec, n_v, n_T, n_m) measure values of done cases, NaN elsewhere."""
-    from railquake_cli.study.results import CASE_DONE
+    from railquake_cli.results import CASE_DONE
 
     v = np.array(res.measure_values, dtype=float)
     v[res.state != CASE_DONE] = np.nan
@@ -735,7 +735,7 @@ def reduce_reproduction(
     (:func:`censoring_sensitivity`); with the near-field study among ``sensitivities``,
     ``claims-nearfield.json`` (:func:`second_sample_claims`). Returns the claims, subsets,
     sensitivity, realization, censoring and second-sample rows and the file names written."""
-    from railquake_cli.reduce.documents import rank_document, reduce_results
+    from railquake_cli.report.documents import rank_document, reduce_results
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -811,8 +811,8 @@ def reduce_reproduction(
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        from railquake_cli.reduce import plots
-        from railquake_cli.reduce.documents import selection_chart_data
+        from railquake_cli.report import plots
+        from railquake_cli.report.documents import selection_chart_data
 
         fig_dir = out / "figures"
         fig_dir.mkdir(exist_ok=True)
@@ -1100,7 +1100,7 @@ def sensitivity_comparison(
     the same records), the rank correlation of the two orders of the 15 mean COVs, the mean
     COV over the measures, where the paper's measure ranks in each, and — for the same records
     — the per-case ratio of the limits (alt / reference) over the cases done in both."""
-    from railquake_cli.study.results import CASE_DONE
+    from railquake_cli.results import CASE_DONE
 
     speeds = [float(v) for v in alt.speeds_kmh if np.any(np.isclose(ref.speeds_kmh, v))]
     same_records = set(alt.record_ids) <= set(ref.record_ids)
@@ -1335,7 +1335,7 @@ def censoring_sensitivity(res: Any) -> list[dict[str, Any]]:
     :func:`censored_lognormal`; the two orders' top three, rank correlation and the paper
     measure's rank. The same log-normal model on both sides, so the difference is the
     censoring's."""
-    from railquake_cli.study.results import CASE_CENSORED, CASE_DONE
+    from railquake_cli.results import CASE_CENSORED, CASE_DONE
 
     v = np.asarray(res.measure_values, dtype=float)
     out: list[dict[str, Any]] = []

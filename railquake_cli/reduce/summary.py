@@ -1,6 +1,6 @@
 """All reductions of one study at once: COV, rankings, bands, limit table.
 
-The CLI loads a results file through ``railquake_cli.study.results`` and hands the plain arrays
+The CLI loads a results file through ``railquake_cli.results`` and hands the plain arrays
 to :func:`reduce_study`; nothing here reads a file.
 """
 

@@ -25,7 +25,7 @@ from railquake_cli.errors import InputError
 
 if TYPE_CHECKING:
     from railquake_cli.reduce import StudyReduction
-    from railquake_cli.study.results import StudyResults
+    from railquake_cli.results import StudyResults
 
 TEMPLATE = "report.html.j2"
 """The page's Jinja2 template, package data of :mod:`railquake_cli.report` (``templates/``)."""
@@ -124,7 +124,7 @@ def _config_sections(res: StudyResults) -> list[dict[str, Any]]:
 
 
 def _records(res: StudyResults) -> list[dict[str, Any]]:
-    from railquake_cli.reduce import CASE_CENSORED, CASE_DONE, CASE_FAILED, CASE_UNSAFE_AT_ZERO
+    from railquake_cli.results import CASE_CENSORED, CASE_DONE, CASE_FAILED, CASE_UNSAFE_AT_ZERO
 
     rows = []
     for i, r in enumerate(res.records):
@@ -239,7 +239,7 @@ def _bands(rank: dict[str, Any], red: StudyReduction) -> list[dict[str, Any]]:
 def _limits(res: StudyResults, red: StudyReduction) -> list[dict[str, Any]]:
     """``rq limits --period T --json`` at every studied period T (its error message where it
     refuses, e.g. no recommended bands)."""
-    from railquake_cli.reduce.documents import limits_document, limits_selection
+    from railquake_cli.report.documents import limits_document, limits_selection
 
     out = []
     for t in red.limits.periods_s:
@@ -305,7 +305,7 @@ def _limit_mode_table(res: StudyResults) -> dict[str, Any] | None:
         return None
     import numpy as np
 
-    from railquake_cli.reduce import CASE_DONE
+    from railquake_cli.results import CASE_DONE
 
     done = res.state == CASE_DONE
     modes = sorted({str(x) or "unknown" for x in res.limit_mode[done].ravel()})
@@ -323,8 +323,8 @@ def _figures(
     res: StudyResults, red: StudyReduction, on_warning: Callable[[str], None] | None = None
 ) -> list[dict[str, Any]]:
     """The figures of ``rq plot`` as PNG data URIs."""
-    from railquake_cli.reduce import plots
-    from railquake_cli.reduce.documents import selection_chart_data
+    from railquake_cli.report import plots
+    from railquake_cli.report.documents import selection_chart_data
 
     points, distance_label, bins = selection_chart_data(res, on_warning=on_warning)
     subtitle = plots.study_caption(res.name, [r.source for r in res.records])
@@ -364,8 +364,8 @@ def build_context(
     figures
         Draw and embed the figures of ``rq plot``.
     """
-    from railquake_cli.reduce.documents import rank_document, reduce_results, status_data
-    from railquake_cli.reduce.plots import study_caption
+    from railquake_cli.report.documents import rank_document, reduce_results, status_data
+    from railquake_cli.report.plots import study_caption
 
     red = reduce_results(res, max_bands=max_bands, n_bootstrap=n_bootstrap, seed=seed)
     rank = rank_document(res, red, max_bands)
@@ -409,7 +409,7 @@ def build_context(
 
 
 def _jsonable(obj: Any) -> Any:
-    from railquake_cli.reduce.documents import jsonable as to_plain
+    from railquake_cli.report.documents import jsonable as to_plain
 
     return to_plain(obj)
 

@@ -48,7 +48,7 @@ def overhead(study_path: str, n_cases: int = 6) -> dict[str, Any]:
     """Where the time of a case goes (one process, no pool)."""
     from railquake_cli.measures import MEASURE_NAMES, MEASURE_UNITS, intensity_measures
     from railquake_cli.study.engine import condition_motion, run_case
-    from railquake_cli.study.results import ResultsWriter
+    from railquake_cli.results import ResultsWriter
     from railquake_cli.study.search import find_limit
 
     tasks = _tasks(study_path, n_cases)
@@ -141,7 +141,7 @@ def overhead(study_path: str, n_cases: int = 6) -> dict[str, Any]:
 def methods(study_path: str, n_cases: int = 8) -> dict[str, Any]:
     """Bisection vs Illinois on the same cases and final bracket width."""
     from railquake_cli.study.engine import run_case
-    from railquake_cli.study.results import CASE_CENSORED, CASE_DONE
+    from railquake_cli.results import CASE_CENSORED, CASE_DONE
 
     out: dict[str, Any] = {"study": study_path}
     limits: dict[str, list[float]] = {}
@@ -213,7 +213,7 @@ def throughput(results_path: str | Path, wall_s: float, workers: int) -> dict[st
     Σ (pre-roll + record duration) of the cases) to the reference grid's 44 records ×
     7 speeds × 10 periods, and divides by ``workers`` with the parallel efficiency of the same
     run (Σ case wall_s / (workers · wall))."""
-    from railquake_cli.study.results import read_results
+    from railquake_cli.results import read_results
 
     res = read_results(results_path)
     case_s = float(np.nansum(res.wall_s))
@@ -268,7 +268,7 @@ def writer_throughput(n_cases: int = 600, samples: int = 10_500, seed: int = 0) 
     import railquake_cli.study.engine as engine
     from railquake_cli.measures import MEASURE_NAMES
     from railquake_cli.study.config import load_study
-    from railquake_cli.study.results import CASE_DONE, CaseResult
+    from railquake_cli.results import CASE_DONE, CaseResult
 
     rng = np.random.default_rng(seed)
     track = [rng.standard_normal(samples) * s for s in (1.0, 0.1, 0.01)]

@@ -28,9 +28,9 @@ from railquake_cli import G_MPS2
 from railquake_cli.errors import ConfigError, ParameterError, RunFailure
 from railquake_cli.study.config import Study
 from railquake_cli.study.execution import open_backend
-from railquake_cli.study.lock import OutputLock
+from railquake_cli.results.lock import OutputLock
 from railquake_cli.study.progress import Progress, ProgressSink
-from railquake_cli.study.results import (
+from railquake_cli.results import (
     CASE_CENSORED,
     CASE_DONE,
     CASE_FAILED,
@@ -807,7 +807,7 @@ def write_failure(path: Path, exc: BaseException, safe: int, total: int) -> RunF
 
 
 def _summary_text(s: RunSummary) -> str:
-    from railquake_cli.study.results import STATE_NAMES
+    from railquake_cli.results import STATE_NAMES
 
     parts = [f"{n} {STATE_NAMES[k]}" for k, n in sorted(s.file_counts.items()) if n]
     why = {"max-time": " (stopped at --max-time)", "signal": " (stopped by a signal)"}.get(

@@ -11,7 +11,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Protocol
 
-from railquake_cli.study.results import (
+from railquake_cli.results import (
     CASE_CENSORED,
     CASE_DONE,
     CASE_FAILED,

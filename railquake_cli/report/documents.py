@@ -2,9 +2,10 @@
 
 ``rq rank --json`` (:func:`rank_document`), ``rq limits --json`` (:func:`limits_selection`,
 :func:`limits_document`), ``rq status --json`` (:func:`status_data`) and the data of the
-selection chart of ``rq plot`` (:func:`selection_chart_data`). Pure functions: the CLI
-(:mod:`railquake_cli.cli`) prints them, `rq report` (:mod:`railquake_cli.report`) shows the same
-numbers. Errors are railquake errors (InputError: exit 2 at the CLI); nothing here prints.
+selection chart of ``rq plot`` (:func:`selection_chart_data`). They read the results file (through
+:mod:`railquake_cli.results`) and reduce its arrays (:mod:`railquake_cli.reduce`); the CLI
+(:mod:`railquake_cli.cli`) prints them, ``rq report`` (:mod:`railquake_cli.report.build`) shows the
+same numbers. Errors are railquake errors (InputError: exit 2 at the CLI); nothing here prints.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from railquake_cli.errors import InputError
-from railquake_cli.reduce.cov import (
+from railquake_cli.results import (
     CASE_CENSORED,
     CASE_DONE,
     CASE_FAILED,
@@ -28,7 +29,7 @@ from railquake_cli.reduce.cov import (
 
 if TYPE_CHECKING:
     from railquake_cli.reduce import Band, LimitsAtPeriod, StudyReduction
-    from railquake_cli.study.results import StudyResults
+    from railquake_cli.results import StudyResults
 
 
 # --- shared helpers ------------------------------------------------------------------------
@@ -299,8 +300,8 @@ def limits_document(
 def status_data(path: str | Path) -> dict[str, Any]:
     """The content of ``rq status --json`` for a results file."""
     from railquake_cli import __version__
-    from railquake_cli.study.lock import is_locked
-    from railquake_cli.study.results import STATE_NAMES, read_results
+    from railquake_cli.results.lock import is_locked
+    from railquake_cli.results import STATE_NAMES, read_results
 
     res = read_results(path)
     counts = {s: res.count(s) for s in STATE_NAMES}

@@ -1,6 +1,6 @@
 """A study's results as a labelled dataset (issue 13): xarray, netCDF and tidy CSV.
 
-:func:`to_dataset` turns a :class:`~railquake_cli.study.results.StudyResults` into an
+:func:`to_dataset` turns a :class:`~railquake_cli.results.StudyResults` into an
 ``xarray.Dataset`` over record × speed × period × measure (and realization when the study has
 K > 1 realizations); :func:`write_netcdf` writes it with the ``h5netcdf`` engine;
 :func:`write_csv` writes ``cases.csv`` (one row per case), ``records.csv`` (the record
@@ -22,14 +22,16 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from railquake_cli.results.schema import FORMAT_NAME, RECORD_FIELDS, STATE_NAMES
+
 if TYPE_CHECKING:
     import xarray as xr
 
-    from railquake_cli.study.results import StudyResults
+    from railquake_cli.results.reader import StudyResults
 
 # how a case's state is exported: the int8 of the results file, with this mapping (CF flags)
 STATE_FLAG_VALUES = (0, 1, 2, 3, 4)
-"""pending, done, censored, failed, unsafe-at-zero (``railquake_cli.study.results.STATE_NAMES``)."""
+"""pending, done, censored, failed, unsafe-at-zero (``railquake_cli.results.STATE_NAMES``)."""
 
 # record metadata fields as exported (the /records columns), with their units
 _RECORD_UNITS = {
@@ -69,7 +71,6 @@ ALL_CSV_FILES = (CASES_CSV, RECORDS_CSV, REALIZATIONS_CSV)
 
 
 def _state_names() -> dict[int, str]:
-    from railquake_cli.study.results import STATE_NAMES
 
     return {int(k): str(v) for k, v in STATE_NAMES.items()}
 
@@ -90,7 +91,6 @@ def bracket_upper_pga_g(res: StudyResults) -> NDArray[np.float64]:
 def _record_columns(res: StudyResults) -> dict[str, tuple[NDArray[Any], str | None, bool]]:
     """The record metadata as columns: name → (values, units, integer field). Missing values
     are NaN (numbers; integer fields other than ``npts`` are float for that) or ``""``."""
-    from railquake_cli.study.results import RECORD_FIELDS
 
     cols: dict[str, tuple[NDArray[Any], str | None, bool]] = {}
     for name, kind in RECORD_FIELDS:
@@ -119,7 +119,6 @@ def to_dataset(res: StudyResults) -> xr.Dataset:
     import xarray as xr
 
     from railquake_cli import __version__
-    from railquake_cli.study.results import FORMAT_NAME
 
     names = _state_names()
     case_dims = ("record", "speed", "period")

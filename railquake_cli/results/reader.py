@@ -1,0 +1,500 @@
+"""Reading a results file: :class:`StudyResults` and :func:`read_results`, the one reader.
+
+Opens crashed and live files too (HDF5 SWMR-read mode), refuses truncated ones at once
+(:func:`check_not_truncated`) and names the file in every error (docs/results-format.md).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from railquake_cli.errors import ResultsError
+from railquake_cli.results.schema import (
+    CASE_PENDING,
+    FORMAT_NAME,
+    FORMAT_VERSION,
+    RECORD_FIELDS,
+    REQUIRED_RECORD_FIELDS,
+    SESSION_DTYPE,
+    TRACK_DATASETS,
+    Session,
+    decode_text,
+)
+
+
+@dataclass(frozen=True)
+class StudyResults:
+    """Everything a results file holds except the per-case histories and accelerations, which
+    :meth:`history` and :meth:`track_accel` read on demand.
+
+    Arrays over cases have shape (n_records, n_speeds, n_periods); ``measure_values`` has a fourth
+    axis over ``measures``. Values of cases that are not done are NaN (censored cases hold the
+    bound and its measures).
+    """
+
+    path: Path
+    name: str
+    records: list[Any]  # list[railquake_cli.records.RecordMeta]
+    record_pga_g: NDArray[np.float64]
+    speeds_kmh: NDArray[np.float64]
+    periods_s: NDArray[np.float64]
+    measures: tuple[str, ...]
+    units: dict[str, str]
+    state: NDArray[np.int8]
+    limit_pga_g: NDArray[np.float64]
+    max_qp_at_limit: NDArray[np.float64]
+    measure_values: NDArray[np.float64]
+    n_evaluations: NDArray[np.int16]
+    wall_s: NDArray[np.float64]
+    messages: dict[tuple[int, int, int], str]
+    config_sha256: str
+    config_canonical: str
+    rq_version: str
+    study_yaml: str
+    status: str
+    created_at: str
+    sessions: tuple[Session, ...]
+    format_version: int
+    realizations: int = 1
+    """Irregularity / entry-phase realizations per case (K); the arrays below exist when K > 1."""
+    realization_limit_pga_g: NDArray[np.float64] | None = None
+    """(n_rec, n_v, n_T, K) every realization's limit [g]."""
+    realization_state: NDArray[np.int8] | None = None
+    realization_measures: NDArray[np.float64] | None = None
+    """(n_rec, n_v, n_T, K, n_meas) every realization's limit-state measures."""
+    realization_chosen: NDArray[np.int8] | None = None
+    """The realization whose limit state the case's fields hold (-1: not finished)."""
+    limit_mode: NDArray[np.str_] | None = None
+    """How the criterion fired just above each case's limit ("" where unknown)."""
+
+    @property
+    def record_ids(self) -> list[str]:
+        return [r.id for r in self.records]
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        return (len(self.records), len(self.speeds_kmh), len(self.periods_s))
+
+    @property
+    def cases_total(self) -> int:
+        return int(self.state.size)
+
+    def count(self, state: int) -> int:
+        """Number of cases in ``state``."""
+        return int(np.count_nonzero(self.state == state))
+
+    def case_index(self, record_id: str, speed_kmh: float, period_s: float) -> tuple[int, int, int]:
+        """(i, j, k) of a case; raises ResultsError naming what is not in the study."""
+        ids = self.record_ids
+        if record_id not in ids:
+            raise ResultsError(
+                f"{self.path}: record {record_id!r} is not in the study; expected one of "
+                f"{', '.join(ids[:8])}{' ...' if len(ids) > 8 else ''}"
+            )
+        j = _axis_index(self.speeds_kmh, speed_kmh)
+        if j is None:
+            raise ResultsError(
+                f"{self.path}: speed {speed_kmh} km/h is not in the study; expected one of "
+                f"{', '.join(f'{v:g}' for v in self.speeds_kmh)}"
+            )
+        k = _axis_index(self.periods_s, period_s)
+        if k is None:
+            raise ResultsError(
+                f"{self.path}: period {period_s} s is not in the study; expected one of "
+                f"{', '.join(f'{v:g}' for v in self.periods_s)}"
+            )
+        return ids.index(record_id), j, k
+
+    def track_motion(
+        self, i: int, j: int, k: int
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], float]:
+        """The limit-state track-surface lateral absolute motion of case (i, j, k).
+
+        Returns
+        -------
+        (accel_mps2, velocity_mps, displacement_m, dt_s)
+            The whole record plus its tail (empty for cases without a limit state) and the
+            time step [s]; the values are the stored float32 ones.
+        """
+        with open_read(self.path) as f:
+            cases = f["cases"]
+            n = int(cases["track_npts"][i, j, k])
+            dt = float(cases["track_dt_s"][i, j, k])
+            out = [
+                np.asarray(cases[name][i, j, k, :n], dtype=np.float64) for name in TRACK_DATASETS
+            ]
+        return out[0], out[1], out[2], dt
+
+    def track_accel(self, i: int, j: int, k: int) -> tuple[NDArray[np.float64], float]:
+        """The limit-state track-surface lateral absolute acceleration of case (i, j, k).
+
+        Returns
+        -------
+        (accel_mps2, dt_s)
+            Acceleration [m/s²] (empty for cases without a limit state) and its time step [s].
+        """
+        with open_read(self.path) as f:
+            cases = f["cases"]
+            n = int(cases["track_npts"][i, j, k])
+            dt = float(cases["track_dt_s"][i, j, k])
+            accel = np.asarray(cases["track_accel_mps2"][i, j, k, :n], dtype=np.float64)
+        return accel, dt
+
+    def history(self, i: int, j: int, k: int) -> NDArray[np.float64]:
+        """The search history of case (i, j, k): (n, 3) amplitude [g], max Q/P, unsafe (0/1)."""
+        with open_read(self.path) as f:
+            n = int(f["cases"]["n_evaluations"][i, j, k])
+            return np.asarray(f["cases"]["history"][i, j, k, :n, :], dtype=np.float64)
+
+    def to_xarray(self) -> Any:
+        """The results as a labelled ``xarray.Dataset`` (record × speed × period × measure);
+        layout in docs/results-format.md ("Export")."""
+        from railquake_cli.results.export import to_dataset
+
+        return to_dataset(self)
+
+
+def _axis_index(axis: NDArray[np.float64], value: float) -> int | None:
+    hits = np.flatnonzero(np.isclose(axis, value, rtol=1e-9, atol=1e-9))
+    return int(hits[0]) if hits.size else None
+
+
+
+_HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
+
+
+def _stored_eof(path: Path) -> tuple[int, int] | None:
+    """(base address + end-of-file address stored in the HDF5 superblock, file size), read from
+    the superblock bytes without HDF5; None when the file has no superblock this parser knows
+    (HDF5 itself then decides). A file shorter than its stored end of file is truncated."""
+    size = path.stat().st_size
+    with open(path, "rb") as fh:
+        offset = 0
+        while offset + 8 <= size and offset <= 1 << 20:  # signature at 0, 512, 1024, 2048, ...
+            fh.seek(offset)
+            head = fh.read(96)
+            if head[:8] == _HDF5_SIGNATURE:
+                break
+            offset = 512 if offset == 0 else offset * 2
+        else:
+            return None
+    version = head[8] if len(head) > 8 else -1
+    try:
+        if version in (2, 3):
+            n_off = head[9]
+            pos = 12
+        elif version in (0, 1):
+            n_off = head[13]
+            pos = 24 + (4 if version == 1 else 0)
+        else:
+            return None
+        if n_off not in (2, 4, 8):
+            return None
+        fields = [
+            int.from_bytes(head[pos + n * n_off : pos + (n + 1) * n_off], "little")
+            for n in range(3)
+        ]
+    except IndexError:
+        return None
+    base, eof = fields[0], fields[2]
+    if len(head) < pos + 3 * n_off:
+        return (1 << 62, size)  # the superblock itself is cut
+    return base + eof, size
+
+
+def check_not_truncated(path: Path | str) -> None:
+    """ResultsError naming the file when it is shorter than its HDF5 superblock says (a copy
+    cut short, a full disk): HDF5's SWMR-read open would otherwise wait for the missing bytes
+    for ever. A file an ``rq run`` is writing now may be caught between two flushes: it is
+    looked at again for a moment before being called truncated."""
+    import time
+
+    from railquake_cli.results.lock import is_locked
+
+    path = Path(path)
+    deadline = time.monotonic() + 2.0
+    while True:
+        found = _stored_eof(path)
+        if found is None or found[1] >= found[0]:
+            return
+        if not is_locked(path) or time.monotonic() > deadline:
+            break
+        time.sleep(0.05)
+    stored, size = found
+    what = (
+        "its HDF5 superblock is cut"
+        if stored >= 1 << 62
+        else f"{size} bytes, the HDF5 superblock says {stored}"
+    )
+    raise ResultsError(
+        f"{path}: truncated results file ({what}); it was cut short (an incomplete copy or "
+        "a full disk): copy it again, or rerun the study with `rq run --fresh`"
+    )
+
+
+def _h5_message(exc: BaseException) -> str:
+    return str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+
+
+def open_h5_read(path: Path | str) -> Any:
+    """The one safe way to open a results file (or any HDF5 file rq reads) for reading.
+
+    Checks the file's length against its superblock first (a truncated file is refused at
+    once, it would hang HDF5's SWMR reader), then opens it in plain read mode, which verifies
+    the metadata without SWMR's retries; only a file whose "open for writing" flag is set (a
+    run is writing it, or was killed) is opened in SWMR-read mode. HDF5's own file locking is
+    off (``rq run`` has its lock file; a reader's HDF5 lock would make the writer's reopen
+    fail). Raises ResultsError naming the file.
+    """
+    import h5py
+
+    path = Path(path)
+    if not path.exists():
+        raise ResultsError(f"{path}: no such results file")
+    if path.is_dir():
+        raise ResultsError(f"{path}: is a directory, expected a results file written by `rq run`")
+    try:
+        check_not_truncated(path)
+    except OSError as exc:
+        raise ResultsError(f"{path}: cannot read it ({exc.strerror or exc})") from None
+    try:
+        return h5py.File(path, "r", libver="latest", locking=False)
+    except OSError as exc:
+        first = _h5_message(exc)
+        if "already open for write" not in first and "file is already open" not in first:
+            raise ResultsError(
+                f"{path}: not a readable HDF5 file ({first}); "
+                "expected a results file written by `rq run`"
+            ) from None
+    try:
+        return h5py.File(path, "r", libver="latest", swmr=True, locking=False)
+    except OSError as exc:
+        raise ResultsError(
+            f"{path}: not a readable HDF5 file ({_h5_message(exc)}); "
+            "expected a results file written by `rq run`"
+        ) from None
+
+
+def is_results_file(path: Path | str) -> bool:
+    """Whether ``path`` may be a railquake results file: HDF5 whose ``format`` attribute is
+    ``railquake-results``, or an HDF5 file too damaged to tell (truncated, unreadable); never
+    raises. Output guards use it: no command overwrites a results file, even with --force."""
+    import h5py
+
+    path = Path(path)
+    try:
+        if not path.is_file():
+            return False
+        found = _stored_eof(path)
+    except OSError:
+        return False
+    if found is None:
+        return False
+    if found[1] < found[0]:
+        return True  # an HDF5 file cut short: cannot tell, keep it
+    for swmr in (False, True):
+        try:
+            with h5py.File(path, "r", libver="latest", swmr=swmr, locking=False) as f:
+                return decode_text(f.attrs.get("format", "")) == FORMAT_NAME
+        except Exception:
+            continue
+    return True
+
+
+class open_read:
+    """Context manager: open a results file for reading (:func:`open_h5_read`: crashed and
+    live files open too, truncated ones are refused at once)."""
+
+    def __init__(self, path: Path | str) -> None:
+        self.path = Path(path)
+        self.file: Any = None
+
+    def __enter__(self) -> Any:
+        self.file = open_h5_read(self.path)
+        return self.file
+
+    def __exit__(self, *exc: object) -> None:
+        if self.file is not None:
+            self.file.close()
+
+
+def read_results(path: Path | str) -> StudyResults:
+    """Read a results file written by ``rq run`` (complete, partial or interrupted).
+
+    Raises
+    ------
+    ResultsError
+        Naming the file, when it is missing, not HDF5, not a railquake results file, of an
+        unknown format version, or corrupt.
+    """
+    path = Path(path)
+    with open_read(path) as f:
+        try:
+            return _read(path, f)
+        except ResultsError:
+            raise
+        except (KeyError, OSError, ValueError, TypeError, IndexError, RuntimeError) as exc:
+            # RuntimeError: HDF5 reporting a damaged structure (e.g. a bad heap signature)
+            raise ResultsError(
+                f"{path}: corrupt or incomplete railquake results file ({type(exc).__name__}: "
+                f"{str(exc).splitlines()[0] if str(exc) else ''})"
+            ) from None
+
+
+def _read(path: Path, f: Any) -> StudyResults:
+    from railquake_cli.records import RecordMeta
+
+    fmt = decode_text(f.attrs.get("format", ""))
+    if fmt != FORMAT_NAME:
+        raise ResultsError(
+            f"{path}: not a railquake results file (attribute format = {fmt!r}, expected "
+            f"{FORMAT_NAME!r}); write one with `rq run STUDY.yaml`"
+        )
+    version = int(f.attrs["format_version"])
+    if version != FORMAT_VERSION:
+        hint = (
+            " (version 1 stored the criterion window's track acceleration integrated from rest, "
+            "whose PV, PD and long-period measures are wrong: rerun the study with "
+            "`rq run STUDY.yaml --fresh` to get whole-record track records)"
+            if version == 1
+            else " (written by a newer rq: upgrade rq to read it)"
+            if version > FORMAT_VERSION
+            else ""
+        )
+        raise ResultsError(
+            f"{path}: results format version {version}, this rq reads version "
+            f"{FORMAT_VERSION}{hint}"
+        )
+    axes = f["axes"]
+    measures = tuple(decode_text(m) for m in axes["measure"][:])
+    units_list = [decode_text(u) for u in axes["measure"].attrs["units"]]
+    units = dict(zip(measures, units_list, strict=True))
+    speeds = np.asarray(axes["speed_kmh"][:], dtype=np.float64)
+    periods = np.asarray(axes["period_s"][:], dtype=np.float64)
+
+    rec = f["records"]
+    meta_fields = {fl.name for fl in dataclasses.fields(RecordMeta)}
+    columns: dict[str, list[Any]] = {}
+    for name, kind in RECORD_FIELDS:
+        if name not in rec:
+            continue
+        raw = rec[name][:]
+        if kind is str:
+            values: list[Any] = [decode_text(v) for v in raw]
+            if name not in REQUIRED_RECORD_FIELDS:
+                values = [v if v != "" else None for v in values]
+        elif kind is int:
+            values = [int(v) for v in raw]
+            if name not in REQUIRED_RECORD_FIELDS:
+                values = [v if v >= 0 else None for v in values]
+        else:
+            values = [float(v) for v in raw]
+            if name not in REQUIRED_RECORD_FIELDS:
+                values = [v if np.isfinite(v) else None for v in values]
+        columns[name] = values
+    n_rec = len(columns["id"])
+    records = [
+        RecordMeta(**{name: columns[name][i] for name in columns if name in meta_fields})
+        for i in range(n_rec)
+    ]
+    pga = np.asarray(rec["pga_g"][:], dtype=np.float64)
+
+    cases = f["cases"]
+    state = np.asarray(cases["state"][...], dtype=np.int8)
+    raw_msgs = cases["message"][...]
+    messages: dict[tuple[int, int, int], str] = {}
+    for idx in zip(*np.nonzero(raw_msgs != b""), strict=True):
+        key = (int(idx[0]), int(idx[1]), int(idx[2]))
+        messages[key] = decode_text(raw_msgs[key])
+
+    session_list = []
+    for row in f["provenance"]["sessions"][...]:
+        fields_: dict[str, Any] = {
+            name: int(row[name]) if name == "workers" else decode_text(row[name])
+            for name in SESSION_DTYPE.names or ()
+        }
+        session_list.append(Session(**fields_))
+    sessions = tuple(session_list)
+    expected = (n_rec, len(speeds), len(periods))
+    if state.shape != expected:
+        raise ResultsError(f"{path}: cases/state has shape {state.shape}, expected {expected}")
+    status = decode_text(f.attrs.get("status", b"partial")).strip()
+    if np.any(state == CASE_PENDING):
+        status = "partial"
+    return StudyResults(
+        path=path,
+        name=decode_text(f.attrs["name"]),
+        records=records,
+        record_pga_g=pga,
+        speeds_kmh=speeds,
+        periods_s=periods,
+        measures=measures,
+        units=units,
+        state=state,
+        limit_pga_g=np.asarray(cases["limit_pga_g"][...], dtype=np.float64),
+        max_qp_at_limit=np.asarray(cases["max_qp_at_limit"][...], dtype=np.float64),
+        measure_values=np.asarray(cases["measures"][...], dtype=np.float64),
+        n_evaluations=np.asarray(cases["n_evaluations"][...], dtype=np.int16),
+        wall_s=np.asarray(cases["wall_s"][...], dtype=np.float64),
+        messages=messages,
+        config_sha256=decode_text(f.attrs["config_sha256"]),
+        config_canonical=decode_text(f.attrs.get("config_canonical", "")),
+        rq_version=decode_text(f.attrs["rq_version"]),
+        study_yaml=decode_text(f.attrs.get("study_yaml", "")),
+        status=status,
+        created_at=decode_text(f.attrs.get("created_at", "")),
+        sessions=sessions,
+        format_version=version,
+        realizations=int(f.attrs.get("realizations", 1)),
+        limit_mode=(
+            np.vectorize(lambda b: decode_text(b).strip("\x00"), otypes=[str])(cases["limit_mode"][...])
+            if "limit_mode" in cases
+            else None
+        ),
+        realization_limit_pga_g=(
+            np.asarray(cases["realization_limit_pga_g"][...], dtype=np.float64)
+            if "realization_limit_pga_g" in cases
+            else None
+        ),
+        realization_state=(
+            np.asarray(cases["realization_state"][...], dtype=np.int8)
+            if "realization_state" in cases
+            else None
+        ),
+        realization_measures=(
+            np.asarray(cases["realization_measures"][...], dtype=np.float64)
+            if "realization_measures" in cases
+            else None
+        ),
+        realization_chosen=(
+            np.asarray(cases["realization_chosen"][...], dtype=np.int8)
+            if "realization_chosen" in cases
+            else None
+        ),
+    )
+
+
+def read_header(path: Path | str) -> dict[str, Any]:
+    """The identifying attributes of a results file (format, name, config hash, canonical config)
+    without reading the case arrays; ResultsError if it is not a railquake results file."""
+    path = Path(path)
+    with open_read(path) as f:
+        fmt = decode_text(f.attrs.get("format", ""))
+        if fmt != FORMAT_NAME:
+            raise ResultsError(
+                f"{path}: not a railquake results file (attribute format = {fmt!r}, expected "
+                f"{FORMAT_NAME!r})"
+            )
+        return {
+            "name": decode_text(f.attrs.get("name", "")),
+            "config_sha256": decode_text(f.attrs.get("config_sha256", "")),
+            "config_canonical": decode_text(f.attrs.get("config_canonical", "")),
+            "format_version": int(f.attrs.get("format_version", -1)),
+        }
+

@@ -1,0 +1,677 @@
+"""Writing a results file: :class:`ResultsWriter`, the one writer (create, resume, write a
+case, rebuild a crashed file, fsync).
+
+Every array over cases is created up front with shape (record, speed, period[, ...]) and
+dimension scales; a case is written in place, its ``state`` last, and the file is flushed after
+every case in HDF5 SWMR mode (single writer, multiple readers). SWMR orders the metadata writes
+so that the file on disk is consistent after every flush; a ``kill -9`` at any moment leaves a
+file whose finished cases read back. Such a file carries HDF5's "open for writing" flag;
+:meth:`ResultsWriter.resume` rebuilds a clean copy (written beside it and renamed over it
+atomically) before continuing.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import os
+import platform
+import socket
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from railquake_cli.errors import ResultsError
+from railquake_cli.results.reader import read_header
+from railquake_cli.results.schema import (
+    CASE_PENDING,
+    FORMAT_NAME,
+    FORMAT_VERSION,
+    HISTORY_COLUMNS,
+    MESSAGE_BYTES,
+    RECORD_FIELDS,
+    SESSION_DTYPE,
+    STATE_NAMES,
+    TRACK_CHUNK,
+    TRACK_DATASETS,
+    CaseResult,
+    decode_text,
+    encode_fixed,
+)
+
+
+def _now() -> str:
+    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+
+
+def _versions() -> dict[str, str]:
+    import h5py
+
+    from railquake_cli import __version__
+
+    try:
+        import numba
+
+        numba_version = numba.__version__
+    except ImportError:  # pragma: no cover - numba is a dependency
+        numba_version = ""
+    return {
+        "rq_version": __version__,
+        "python_version": platform.python_version(),
+        "numpy_version": np.__version__,
+        "numba_version": numba_version,
+        "h5py_version": h5py.__version__,
+        "hdf5_version": h5py.version.hdf5_version,
+    }
+
+
+class ResultsWriter:
+    """The single writer of a results file (used by the study engine in the main process).
+
+    Create with :meth:`create` (new file) or :meth:`resume` (existing file); then
+    :meth:`write_case` once per finished case, :meth:`set_status`, :meth:`close`.
+    The file is in SWMR-write mode between those calls and is flushed after every case.
+    """
+
+    def __init__(self, path: Path, h5file: Any, session_index: int) -> None:
+        self.path = path
+        self._f = h5file
+        self._session = session_index
+        cases = h5file["cases"]
+        self._cases = cases
+        self._shape = tuple(cases["state"].shape)
+        self._n_meas = int(cases["measures"].shape[3])
+        self._max_eval = int(cases["history"].shape[3])
+        self._measure_names = [decode_text(m) for m in h5file["axes"]["measure"][:]]
+        self._status = "partial"
+
+    # -- construction -------------------------------------------------------------------------
+
+    @classmethod
+    def create(
+        cls,
+        path: Path | str,
+        name: str,
+        records: Sequence[Any],
+        speeds_kmh: Sequence[float],
+        periods_s: Sequence[float],
+        measure_names: Sequence[str],
+        measure_units: Mapping[str, str],
+        config_text: str,
+        config_sha256: str,
+        *,
+        config_canonical: str = "",
+        record_pga_g: Sequence[float] | None = None,
+        max_evaluations: int = 16,
+        command_line: str | None = None,
+        workers: int = 1,
+        backend: str = "loky",
+        realizations: int = 1,
+    ) -> ResultsWriter:
+        """Create a new results file at ``path`` (replacing one there) with every dataset.
+
+        The file is built under a temporary name and renamed into place, so ``path`` never
+        holds a half-created file.
+
+        Parameters
+        ----------
+        records
+            RecordMeta of each record (axis 0), in study order.
+        speeds_kmh, periods_s
+            The case grid's speeds [km/h] (axis 1) and lateral bridge periods T1 [s] (axis 2).
+        measure_names, measure_units
+            The measures stored per case (axis 3 of ``cases/measures``) and their units.
+        config_text, config_sha256, config_canonical
+            The study YAML as written, the hash of its validated canonical form, that form (JSON).
+        record_pga_g
+            PGA of each record as loaded [g] (NaN if not given).
+        max_evaluations
+            Longest search history a case may have (axis 3 of ``cases/history``).
+        """
+        import h5py
+
+        path = Path(path)
+        shape = (len(records), len(speeds_kmh), len(periods_s))
+        if min(shape) < 1:
+            raise ResultsError(f"{path}: a study needs at least one record, speed and period")
+        tmp = path.with_name(f"{path.name}.tmp-{os.getpid()}")
+        pga = (
+            np.full(len(records), np.nan)
+            if record_pga_g is None
+            else np.asarray(record_pga_g, dtype=np.float64)
+        )
+        columns = _record_columns(records)
+        with h5py.File(tmp, "w", libver="latest", locking=False) as f:
+            f.attrs["format"] = FORMAT_NAME
+            f.attrs["format_version"] = FORMAT_VERSION
+            f.attrs["name"] = name
+            f.attrs["config_sha256"] = config_sha256
+            f.attrs["config_canonical"] = config_canonical
+            f.attrs["study_yaml"] = config_text
+            f.attrs["created_at"] = _now()
+            for key, value in _versions().items():
+                f.attrs[key] = value
+            f.attrs["host"] = socket.gethostname()
+            f.attrs["command_line"] = command_line if command_line is not None else _argv()
+            # mutable mirrors of the latest session, fixed size so they are modified in place
+            f.attrs.create("status", np.bytes_("partial"), dtype="S16")
+            f.attrs.create("started_at", np.bytes_(_now()), dtype="S32")
+            f.attrs.create("ended_at", np.bytes_(""), dtype="S32")
+            _create_layout(
+                f,
+                columns,
+                pga,
+                np.asarray(speeds_kmh, dtype=np.float64),
+                np.asarray(periods_s, dtype=np.float64),
+                list(measure_names),
+                [measure_units[m] for m in measure_names],
+                max_evaluations,
+                realizations,
+            )
+        _fsync_path(tmp)
+        os.replace(tmp, path)
+        _fsync_dir(path.parent)
+        return cls._open_swmr(path, command_line, workers, backend)
+
+    @classmethod
+    def _open_swmr(
+        cls, path: Path, command_line: str | None, workers: int, backend: str
+    ) -> ResultsWriter:
+        import h5py
+
+        # no HDF5 file lock: rq run has its own lock file (study/lock.py), and HDF5's exclusive
+        # lock would fail whenever a reader happens to be opening the file (issue 11)
+        f = h5py.File(path, "r+", libver="latest", locking=False)
+        try:
+            f.swmr_mode = True
+            sessions = f["provenance"]["sessions"]
+            n = sessions.shape[0]
+            sessions.resize((n + 1,))
+            row = np.zeros((), dtype=SESSION_DTYPE)
+            values = {
+                "started_at": _now(),
+                "ended_at": "",
+                "status": "running",
+                "command_line": command_line if command_line is not None else _argv(),
+                "host": socket.gethostname(),
+                **_versions(),
+            }
+            for key, value in values.items():
+                row[key] = encode_fixed(value, SESSION_DTYPE[key].itemsize)
+            row["workers"] = workers
+            row["backend"] = encode_fixed(backend, 16)
+            sessions[n] = row
+            f.attrs.modify("started_at", np.bytes_(encode_fixed(values["started_at"], 32)))
+            f.flush()
+        except Exception:
+            f.close()
+            raise
+        return cls(path, f, n)
+
+    @classmethod
+    def resume(
+        cls,
+        path: Path | str,
+        command_line: str | None = None,
+        workers: int = 1,
+        backend: str = "loky",
+    ) -> ResultsWriter:
+        """Open an existing results file to continue writing it.
+
+        A file left by a killed run (HDF5's write flag still set) is first rebuilt: its content
+        is copied into a new file beside it, which is then renamed over it (so a kill during the
+        rebuild leaves the old file intact).
+        """
+        import h5py
+
+        path = Path(path)
+        read_header(path)  # ResultsError if not ours
+        try:
+            probe = h5py.File(path, "r+", libver="latest", locking=False)
+        except OSError:
+            _rebuild(path)
+        else:
+            probe.close()
+        return cls._open_swmr(path, command_line, workers, backend)
+
+    # -- writing ------------------------------------------------------------------------------
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        return self._shape  # type: ignore[return-value]
+
+    def states(self) -> NDArray[np.int8]:
+        """The state array as written so far."""
+        return np.asarray(self._cases["state"][...], dtype=np.int8)
+
+    def write_case(self, i: int, j: int, k: int, result: CaseResult) -> None:
+        """Write one finished case (its state last) and flush the file."""
+        c = self._cases
+        if result.state not in STATE_NAMES or result.state == CASE_PENDING:
+            raise ValueError(f"write_case: state {result.state!r} is not a finished state")
+        history = np.asarray(result.history, dtype=np.float64).reshape(-1, 3)
+        if history.shape[0] > self._max_eval:
+            raise ValueError(
+                f"write_case: {history.shape[0]} evaluations exceed the file's capacity "
+                f"{self._max_eval}"
+            )
+        measures = np.full(self._n_meas, np.nan)
+        for m, name in enumerate(self._measure_names):
+            if name in result.measures:
+                measures[m] = float(result.measures[name])
+        c["limit_pga_g"][i, j, k] = result.limit_pga_g
+        c["max_qp_at_limit"][i, j, k] = result.max_qp_at_limit
+        c["measures"][i, j, k, :] = measures
+        c["n_evaluations"][i, j, k] = result.n_evaluations
+        c["wall_s"][i, j, k] = result.wall_s
+        c["message"][i, j, k] = encode_fixed(result.message, MESSAGE_BYTES)
+        hist = np.full((self._max_eval, 3), np.nan)
+        hist[: history.shape[0]] = history
+        c["history"][i, j, k, :, :] = hist
+        accel = np.asarray(result.track_accel_mps2, dtype=np.float64).ravel()
+        motion = {"track_accel_mps2": accel}
+        for name, values in (
+            ("track_velocity_mps", result.track_velocity_mps),
+            ("track_displacement_m", result.track_displacement_m),
+        ):
+            arr = np.asarray(values, dtype=np.float64).ravel()
+            if arr.size not in (0, accel.size):
+                raise ValueError(f"write_case: {name} has {arr.size} samples, accel {accel.size}")
+            motion[name] = arr if arr.size else np.full(accel.size, np.nan)
+        for name, arr in motion.items():
+            ta = c[name]
+            if arr.size > ta.shape[3]:
+                ta.resize(arr.size, axis=3)
+            if arr.size:
+                ta[i, j, k, : arr.size] = arr
+        c["track_npts"][i, j, k] = accel.size
+        if "limit_mode" in c:
+            c["limit_mode"][i, j, k] = encode_fixed(result.limit_mode, 16)
+            c["limit_mode_wheel"][i, j, k] = encode_fixed(result.limit_mode_wheel, 16)
+            c["limit_mode_time_s"][i, j, k] = result.limit_mode_time_s
+        if "realization_limit_pga_g" in c and np.asarray(result.realization_limit_pga_g).size:
+            n_real = int(c["realization_limit_pga_g"].shape[3])
+            if np.asarray(result.realization_limit_pga_g).size != n_real:
+                raise ValueError(
+                    f"write_case: {np.asarray(result.realization_limit_pga_g).size} "
+                    f"realizations, the file holds {n_real}"
+                )
+            c["realization_limit_pga_g"][i, j, k, :] = result.realization_limit_pga_g
+            c["realization_state"][i, j, k, :] = result.realization_state
+            c["realization_n_evaluations"][i, j, k, :] = result.realization_n_evaluations
+            rm = np.full((n_real, self._n_meas), np.nan)
+            for q, name in enumerate(result.realization_measure_names):
+                if name in self._measure_names:
+                    rm[:, self._measure_names.index(name)] = result.realization_measures[:, q]
+            c["realization_measures"][i, j, k, :, :] = rm
+            c["realization_chosen"][i, j, k] = result.realization_chosen
+        c["track_dt_s"][i, j, k] = result.track_dt_s
+        # the other datasets must reach the file before the state says the case is finished
+        self._f.flush()
+        c["state"][i, j, k] = result.state
+        self._f.flush()
+
+    def set_status(self, status: str) -> None:
+        """Mark the study ``complete`` or ``partial`` (written at close)."""
+        if status not in ("complete", "partial"):
+            raise ValueError(f"set_status: {status!r}, expected complete or partial")
+        self._status = status
+
+    def abandon(self) -> None:
+        """Close the file after a failed write (a full disk) without writing anything more:
+        its finished cases stay as the last successful flush left them, and the next
+        ``rq run`` rebuilds it like the file of a killed run."""
+        f, self._f = self._f, None
+        if f is None:
+            return
+        try:
+            f.close()
+        except Exception:  # the close's own flush fails on the same full disk
+            pass
+
+    def close(self) -> None:
+        """Record the session's end and status and close the file."""
+        if self._f is None:
+            return
+        f = self._f
+        try:
+            ended = _now()
+            sessions = f["provenance"]["sessions"]
+            row = sessions[self._session]
+            row["ended_at"] = encode_fixed(ended, 32)
+            row["status"] = encode_fixed(self._status, 16)
+            sessions[self._session] = row
+            f.flush()
+            f.attrs.modify("ended_at", np.bytes_(encode_fixed(ended, 32)))
+            f.attrs.modify("status", np.bytes_(encode_fixed(self._status, 16)))
+            f.flush()
+        finally:
+            f.close()
+            self._f = None
+
+    def __enter__(self) -> ResultsWriter:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def _record_columns(records: Sequence[Any]) -> dict[str, NDArray[Any]]:
+    """The /records columns of RecordMeta-like objects (missing: "", -1 or NaN)."""
+    import h5py
+
+    columns: dict[str, NDArray[Any]] = {}
+    for fname, kind in RECORD_FIELDS:
+        values = [getattr(r, fname, None) for r in records]
+        if kind is str:
+            columns[fname] = np.array(
+                ["" if v is None else str(v) for v in values], dtype=h5py.string_dtype()
+            )
+        elif kind is int:
+            columns[fname] = np.array([-1 if v is None else int(v) for v in values], np.int64)
+        else:
+            columns[fname] = np.array([np.nan if v is None else float(v) for v in values])
+    return columns
+
+
+def _create_layout(
+    f: Any,
+    columns: Mapping[str, NDArray[Any]],
+    pga: NDArray[np.float64],
+    speeds: NDArray[np.float64],
+    periods: NDArray[np.float64],
+    measure_names: list[str],
+    measure_units: list[str],
+    max_evaluations: int,
+    realizations: int = 1,
+) -> None:
+    """Create the axes, records, cases and provenance groups (every dataset, empty); with
+    ``realizations`` > 1 also the per-realization datasets."""
+    import h5py
+
+    record_ids = [decode_text(v) for v in columns["id"]]
+    shape = (len(record_ids), len(speeds), len(periods))
+    axes = f.create_group("axes")
+    rec_scale = axes.create_dataset("record", data=np.array(record_ids, dtype=h5py.string_dtype()))
+    rec_scale.make_scale("record")
+    sp = axes.create_dataset("speed_kmh", data=speeds)
+    sp.attrs["units"] = "km/h"
+    sp.attrs["long_name"] = "train speed"
+    sp.make_scale("speed_kmh")
+    pe = axes.create_dataset("period_s", data=periods)
+    pe.attrs["units"] = "s"
+    pe.attrs["long_name"] = "fundamental lateral period of the bridge T1"
+    pe.make_scale("period_s")
+    me = axes.create_dataset("measure", data=np.array(measure_names, dtype=h5py.string_dtype()))
+    unit_array = np.array(measure_units, dtype=h5py.string_dtype())
+    me.attrs["units"] = unit_array
+    me.make_scale("measure")
+    scales = (rec_scale, sp, pe)
+
+    recs = f.create_group("records")
+    for fname, _kind in RECORD_FIELDS:
+        ds = recs.create_dataset(fname, data=columns[fname])
+        ds.dims[0].attach_scale(rec_scale)
+    ds = recs.create_dataset("pga_g", data=np.asarray(pga, dtype=np.float64))
+    ds.attrs["units"] = "g"
+    ds.dims[0].attach_scale(rec_scale)
+    for fname, unit in (
+        ("dt_s", "s"),
+        ("magnitude", "1"),
+        ("distance_epicentral_km", "km"),
+        ("distance_rupture_km", "km"),
+        ("distance_jb_km", "km"),
+        ("vs30_mps", "m/s"),
+    ):
+        recs[fname].attrs["units"] = unit
+
+    cases = f.create_group("cases")
+    per_rec = (1, shape[1], shape[2])
+
+    def make(name: str, dtype: Any, fill: Any, unit: str | None, extra: tuple[int, ...] = ()):
+        ds = cases.create_dataset(
+            name,
+            shape=shape + extra,
+            dtype=dtype,
+            chunks=per_rec + extra,
+            fillvalue=fill,
+            compression="gzip",
+            compression_opts=4,
+            shuffle=True,
+        )
+        for axis in range(3):
+            ds.dims[axis].attach_scale(scales[axis])
+        if unit is not None:
+            ds.attrs["units"] = unit
+        return ds
+
+    st = make("state", np.int8, CASE_PENDING, None)
+    st.attrs["legend"] = ", ".join(f"{k} {v}" for k, v in STATE_NAMES.items())
+    make("limit_pga_g", np.float64, np.nan, "g")
+    make("max_qp_at_limit", np.float64, np.nan, "1")
+    ms = make("measures", np.float64, np.nan, None, extra=(len(measure_names),))
+    ms.dims[3].attach_scale(me)
+    ms.attrs["units"] = unit_array
+    make("n_evaluations", np.int16, 0, "1")
+    make("wall_s", np.float64, np.nan, "s")
+    make("message", f"S{MESSAGE_BYTES}", b"", None)
+    hi = make("history", np.float64, np.nan, None, extra=(max_evaluations, 3))
+    hi.attrs["columns"] = np.array(HISTORY_COLUMNS, dtype=h5py.string_dtype())
+    hi.attrs["units"] = np.array(["g", "1", "1"], dtype=h5py.string_dtype())
+    make("track_npts", np.int32, 0, "1")
+    make("track_dt_s", np.float64, np.nan, "s")
+    lm = make("limit_mode", "S16", b"", None)
+    lm.attrs["long_name"] = (
+        "how the criterion fired in the smallest unsafe run above the limit: wheel_lift, "
+        "flange_climb, lateral_force (Q/P), unloading (dP/P0), wheelset_force (H)"
+    )
+    make("limit_mode_wheel", "S16", b"", None)
+    make("limit_mode_time_s", np.float64, np.nan, "s")
+    for name, unit, what in (
+        ("track_accel_mps2", "m/s^2", "acceleration"),
+        ("track_velocity_mps", "m/s", "velocity"),
+        ("track_displacement_m", "m", "displacement"),
+    ):
+        ta = cases.create_dataset(
+            name,
+            shape=shape + (0,),
+            maxshape=shape + (None,),
+            dtype=np.float32,
+            chunks=(1, 1, 1, TRACK_CHUNK),
+            fillvalue=np.nan,
+            compression="gzip",
+            compression_opts=4,
+            shuffle=True,
+        )
+        for axis in range(3):
+            ta.dims[axis].attach_scale(scales[axis])
+        ta.attrs["units"] = unit
+        ta.attrs["long_name"] = (
+            f"limit-state track-surface lateral absolute {what} over the whole record from its "
+            "first sample plus the free-vibration tail; the first track_npts samples of each "
+            "case are valid, at track_dt_s"
+        )
+    f.attrs["realizations"] = int(realizations)
+    if realizations > 1:
+        kk = (int(realizations),)
+        make("realization_limit_pga_g", np.float64, np.nan, "g", extra=kk)
+        rs = make("realization_state", np.int8, CASE_PENDING, None, extra=kk)
+        rs.attrs["legend"] = ", ".join(f"{k} {v}" for k, v in STATE_NAMES.items())
+        make("realization_n_evaluations", np.int16, 0, "1", extra=kk)
+        rm = make(
+            "realization_measures", np.float64, np.nan, None, extra=kk + (len(measure_names),)
+        )
+        rm.attrs["units"] = unit_array
+        make("realization_chosen", np.int8, -1, None)
+    prov = f.create_group("provenance")
+    prov.create_dataset(
+        "sessions", shape=(0,), maxshape=(None,), dtype=SESSION_DTYPE, chunks=(16,)
+    )
+
+
+CASE_DATASETS = (
+    "limit_pga_g",
+    "max_qp_at_limit",
+    "measures",
+    "n_evaluations",
+    "wall_s",
+    "message",
+    "history",
+    "track_npts",
+    "track_dt_s",
+    "limit_mode",
+    "limit_mode_wheel",
+    "limit_mode_time_s",
+    "state",
+)
+REALIZATION_DATASETS = (
+    "realization_limit_pga_g",
+    "realization_state",
+    "realization_n_evaluations",
+    "realization_measures",
+    "realization_chosen",
+)
+
+
+def _rebuild(path: Path) -> None:
+    """Copy a crashed (but SWMR-consistent) results file into a clean one and rename it over.
+
+    Only cases whose ``state`` says finished are copied (a case being written at the kill may
+    have some of its datasets written and its state still pending: it is dropped, to be rerun).
+    """
+    tmp = path.with_name(f"{path.name}.tmp-{os.getpid()}")
+    import contextlib
+    import errno
+    import io
+    import shutil
+
+    try:
+        free = shutil.disk_usage(path.parent).free
+    except OSError:
+        free = None
+    if free is not None and free < path.stat().st_size + (1 << 20):
+        raise OSError(errno.ENOSPC, f"No space left on device to rebuild {path}")
+    previous_hook = sys.unraisablehook
+    sys.unraisablehook = _quiet_h5_dealloc(previous_hook)
+    noise = io.StringIO()  # h5py prints the failures of freeing objects on a full disk
+    try:
+        with contextlib.redirect_stderr(noise):
+            _rebuild_into(path, tmp)
+    finally:
+        sys.unraisablehook = previous_hook
+    _fsync_path(tmp)
+    os.replace(tmp, path)
+    _fsync_dir(path.parent)
+
+
+def _quiet_h5_dealloc(previous: Any) -> Any:
+    """An unraisable-exception hook that drops h5py's errors from freeing objects of a file
+    whose writes fail (a full disk: the error that matters is raised, once, by the write)."""
+
+    def hook(unraisable: Any) -> None:
+        if "h5py" in repr(getattr(unraisable, "object", "")) or isinstance(
+            unraisable.exc_value, RuntimeError
+        ):
+            return
+        previous(unraisable)
+
+    return hook
+
+
+def _rebuild_into(path: Path, tmp: Path) -> None:
+    import h5py
+
+    try:
+        with h5py.File(path, "r", libver="latest", swmr=True, locking=False) as src:
+            with h5py.File(tmp, "w", libver="latest", locking=False) as dst:
+                for key, value in src.attrs.items():
+                    if key not in ("status", "started_at", "ended_at"):
+                        dst.attrs[key] = value
+                for key, size in (("status", 16), ("started_at", 32), ("ended_at", 32)):
+                    text = decode_text(src.attrs.get(key, b"")).strip("\x00")
+                    dst.attrs.create(key, np.bytes_(encode_fixed(text, size)), dtype=f"S{size}")
+                axes, scases = src["axes"], src["cases"]
+                columns = {name: src["records"][name][:] for name, _ in RECORD_FIELDS}
+                _create_layout(
+                    dst,
+                    columns,
+                    src["records"]["pga_g"][:],
+                    axes["speed_kmh"][:],
+                    axes["period_s"][:],
+                    [decode_text(m) for m in axes["measure"][:]],
+                    [decode_text(u) for u in axes["measure"].attrs["units"]],
+                    int(scases["history"].shape[3]),
+                    int(src.attrs.get("realizations", 1)),
+                )
+                dcases = dst["cases"]
+                state = scases["state"][...]
+                finished = state != CASE_PENDING
+                n_track = int(scases["track_accel_mps2"].shape[3])
+                if n_track:
+                    for name in TRACK_DATASETS:
+                        dcases[name].resize(n_track, axis=3)
+                for i in range(state.shape[0]):
+                    if not finished[i].any():
+                        continue
+                    mask = finished[i]
+                    names = CASE_DATASETS[:-1] + tuple(
+                        n for n in REALIZATION_DATASETS if n in scases
+                    )
+                    for name in names + ("state",):
+                        block = scases[name][i]
+                        if name != "state":
+                            fill = dcases[name][i]
+                            fill[mask] = block[mask]
+                            block = fill
+                        else:
+                            block = np.where(mask, block, CASE_PENDING).astype(np.int8)
+                        dcases[name][i] = block
+                    if n_track:
+                        for j, k in zip(*np.nonzero(mask), strict=True):
+                            for name in TRACK_DATASETS:
+                                dcases[name][i, j, k, :] = scases[name][i, j, k, :]
+                sessions = src["provenance"]["sessions"][...]
+                for n in range(sessions.shape[0]):
+                    if sessions[n]["status"] == b"running":
+                        sessions[n]["status"] = b"interrupted"
+                dsess = dst["provenance"]["sessions"]
+                dsess.resize((sessions.shape[0],))
+                if sessions.shape[0]:
+                    dsess[...] = sessions
+    except (OSError, RuntimeError, KeyError) as exc:
+        tmp.unlink(missing_ok=True)
+        text = str(exc)
+        if "No space left" in text or "errno = 28" in text or isinstance(exc, RuntimeError):
+            raise  # a full disk (or a failed write): the old file is intact, rerun later
+        raise ResultsError(
+            f"{path}: could not recover the interrupted results file ({exc}); "
+            "start over with `rq run --fresh`"
+        ) from None
+
+
+def _argv() -> str:
+    return " ".join(sys.argv)
+
+
+def _fsync_path(path: Path) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def _fsync_dir(path: Path) -> None:
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:  # pragma: no cover
+        return
+    try:
+        os.fsync(fd)
+    except OSError:  # pragma: no cover
+        pass
+    finally:
+        os.close(fd)

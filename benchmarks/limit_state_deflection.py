@@ -43,10 +43,10 @@ def rerun_limit_states(
     import pandas as pd
 
     from railquake_cli.study.config import load_study
-    from railquake_cli.study.engine import _load_records, build_tasks
+    from railquake_cli.study.engine import build_tasks, load_records
 
     study = load_study(study_path)
-    records = _load_records(study)
+    records = load_records(study)
     tasks = {
         (t.record_id, t.speed_kmh, t.period_s): t for t in build_tasks(study, records).values()
     }

@@ -19,13 +19,15 @@ import numpy as np
 
 def lowpass_sensitivity(study_path: str, results_path: str, speed_kmh: float) -> dict:
     from railquake_cli.measures import intensity_measures
-    from railquake_cli.study.config import load_study
-    from railquake_cli.study.engine import _load_records, as_stored, build_tasks, condition_motion
+    from railquake_cli.measures.conditioning import condition_motion
     from railquake_cli.results import CASE_DONE, read_results
+    from railquake_cli.results.schema import as_stored
+    from railquake_cli.study.config import load_study
+    from railquake_cli.study.engine import build_tasks, load_records
 
     study = load_study(study_path)
     res = read_results(results_path)
-    tasks = build_tasks(study, _load_records(study))
+    tasks = build_tasks(study, load_records(study))
     j = int(np.argmin(np.abs(res.speeds_kmh - speed_kmh)))
     names = list(res.measures)
     with_lp, without_lp, stored = [], [], []

@@ -23,11 +23,11 @@ import time
 
 from railquake_cli import G_MPS2
 from railquake_cli.measures import intensity_measures, significant_duration
+from railquake_cli.measures.conditioning import Conditioning, condition_motion
 from railquake_cli.model.bridge import spans_needed
 from railquake_cli.model.params import ModelParams
 from railquake_cli.model.run import prepare_case
 from railquake_cli.records import load_record
-from railquake_cli.study.engine import Conditioning, condition_motion
 
 
 def main(argv: list[str]) -> dict[str, object]:

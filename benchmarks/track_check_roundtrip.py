@@ -17,8 +17,7 @@ import numpy as np
 from click.testing import CliRunner
 
 from railquake_cli.cli.main import cli
-from railquake_cli.results import CASE_DONE
-from railquake_cli.results import read_results
+from railquake_cli.results import CASE_DONE, read_results
 
 
 def main(path: str) -> dict[str, object]:

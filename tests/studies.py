@@ -37,9 +37,9 @@ def run_study_text(folder: Path, text: str, name: str, min_done: int = 0) -> Pat
     ended in a limit (the tests need limits to reduce)."""
     import pytest
 
+    from railquake_cli.results import CASE_DONE, read_results
     from railquake_cli.study.config import load_study
     from railquake_cli.study.engine import run_study
-    from railquake_cli.results import CASE_DONE, read_results
 
     path = folder / f"{name}.yaml"
     path.write_text(text)

@@ -10,6 +10,7 @@ pytest.importorskip("railquake_cli.model.run")
 
 from studies import run_study_text  # noqa: E402
 
+from railquake_cli.results import read_results  # noqa: E402
 from railquake_cli.study.bench import (  # noqa: E402
     BENCH_STUDY,
     REFERENCE_PERIODS,
@@ -17,7 +18,6 @@ from railquake_cli.study.bench import (  # noqa: E402
     throughput,
     writer_throughput,
 )
-from railquake_cli.results import read_results  # noqa: E402
 
 TINY = """\
 name: tiny-bench

@@ -10,19 +10,10 @@ import pytest
 
 from railquake_cli.errors import ConfigError, LockHeld
 from railquake_cli.measures import MEASURE_NAMES, intensity_measures
+from railquake_cli.measures.conditioning import Conditioning, condition_motion, condition_track
 from railquake_cli.model.bridge import spans_needed
 from railquake_cli.model.run import prepare_case
 from railquake_cli.records import load_record
-from railquake_cli.study.config import load_study
-from railquake_cli.study.engine import (
-    Conditioning,
-    RunOptions,
-    as_stored,
-    condition_motion,
-    condition_track,
-    run_study,
-)
-from railquake_cli.results.lock import OutputLock
 from railquake_cli.results import (
     CASE_CENSORED,
     CASE_DONE,
@@ -31,6 +22,10 @@ from railquake_cli.results import (
     CASE_UNSAFE_AT_ZERO,
     read_results,
 )
+from railquake_cli.results.lock import OutputLock
+from railquake_cli.results.schema import as_stored
+from railquake_cli.study.config import load_study
+from railquake_cli.study.engine import RunOptions, run_study
 
 TINY = """\
 name: tiny
@@ -283,17 +278,17 @@ def test_censored_and_unsafe_at_zero_cases(tmp_path):
 
 
 def test_resampling_must_fit_every_record(tmp_path):
-    from railquake_cli.study.engine import _load_records, build_tasks
+    from railquake_cli.study.engine import build_tasks, load_records
 
     text = TINY + "measures: {lowpass_hz: 10, resample_dt_s: 0.015}\n"
     study = load_study(write_study(tmp_path, text))
     with pytest.raises(
         ConfigError, match=r"tiny\.yaml:10: measures\.resample_dt_s: 0\.015: not a whole"
     ):
-        build_tasks(study, _load_records(study))
+        build_tasks(study, load_records(study))
     study = load_study(write_study(tmp_path, TINY + "measures: {resample_dt_s: 0.02}\n"))
     with pytest.raises(ConfigError, match=r"measures\.lowpass_hz: 25\.0: resampling to 0\.02 s"):
-        build_tasks(study, _load_records(study))
+        build_tasks(study, load_records(study))
 
 
 def test_criterion_window_default_and_arias(tmp_path):

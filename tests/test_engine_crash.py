@@ -18,9 +18,9 @@ import pytest
 from test_engine import COMPARED, TINY, assert_same_results, write_study
 
 from railquake_cli.cli.run_cmd import status_data
+from railquake_cli.results import CASE_PENDING, read_results
 from railquake_cli.study.config import load_study
 from railquake_cli.study.engine import RunOptions, run_study
-from railquake_cli.results import CASE_PENDING, read_results
 
 STUDY = TINY.replace("[0.3, 0.9]", "[0.3, 0.6, 0.9]").replace("steps: 3", "steps: 8")  # 12 cases
 _CASE_LINE = re.compile(r" case (\S+) (\S+) km/h T1 (\S+) s: done")

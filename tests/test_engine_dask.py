@@ -10,9 +10,9 @@ import pytest
 from test_engine import assert_same_results, write_study
 
 from railquake_cli.errors import InputError
+from railquake_cli.results import read_results
 from railquake_cli.study.config import load_study
 from railquake_cli.study.engine import RunOptions, run_study
-from railquake_cli.results import read_results
 
 
 @pytest.mark.slow

@@ -18,7 +18,6 @@ from studies import run_study_text, tiny_study  # noqa: E402
 
 from railquake_cli.cli.main import cli  # noqa: E402
 from railquake_cli.records import RecordMeta  # noqa: E402
-from railquake_cli.results.export import measure_column  # noqa: E402
 from railquake_cli.results import (  # noqa: E402
     CASE_CENSORED,
     CASE_DONE,
@@ -32,6 +31,7 @@ from railquake_cli.results import (  # noqa: E402
     StudyResults,
     read_results,
 )
+from railquake_cli.results.export import measure_column  # noqa: E402
 
 TINY = tiny_study("tiny-export")
 K2 = TINY.replace("name: tiny-export", "name: tiny-export-k2").replace(

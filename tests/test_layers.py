@@ -122,7 +122,7 @@ def test_click_only_in_the_cli_and_matplotlib_only_lazily():
 def _private_imports(root: Path) -> list[str]:
     """``from railquake_cli.x import _y`` (or research's) where _y lives in another file."""
     out = []
-    for path, module in _modules(root):
+    for path, _ in _modules(root):
         for node in ast.walk(_parse(path)):
             if not isinstance(node, ast.ImportFrom) or node.level:
                 continue

@@ -78,8 +78,7 @@ def test_reduce_layer_does_not_import_matplotlib_or_study():
 def test_plot_and_rank_without_usable_cases(runner, tmp_path):
     from test_reduce_factory import _writer
 
-    from railquake_cli.results import CASE_CENSORED
-    from railquake_cli.results import CaseResult
+    from railquake_cli.results import CASE_CENSORED, CaseResult
 
     path = tmp_path / "censored.h5"
     w = _writer(path, "censored", 2, [300.0], [0.5, 1.0])

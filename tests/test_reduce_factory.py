@@ -16,8 +16,14 @@ import numpy as np
 
 from railquake_cli.measures import MEASURE_NAMES, MEASURE_UNITS, intensity_measures
 from railquake_cli.records import RecordMeta
-from railquake_cli.results import CASE_CENSORED, CASE_DONE, CASE_FAILED
-from railquake_cli.results import CaseResult, ResultsWriter, read_results
+from railquake_cli.results import (
+    CASE_CENSORED,
+    CASE_DONE,
+    CASE_FAILED,
+    CaseResult,
+    ResultsWriter,
+    read_results,
+)
 
 KNOWN_SPEEDS = [200.0, 300.0]
 KNOWN_PERIODS = [0.1, 0.3, 0.5, 0.7, 0.9]
@@ -174,7 +180,7 @@ def raw_track_accel(j: int, k: int) -> np.ndarray:
 
 def base_track_accel(j: int, k: int) -> np.ndarray:
     """The conditioned (stored) track acceleration of record scale 1 [m/s²]."""
-    from railquake_cli.study.engine import Conditioning, condition_track
+    from railquake_cli.measures.conditioning import Conditioning, condition_track
 
     accel, dt = condition_track(raw_track_accel(j, k), TRACK_DT_S, Conditioning(20.0, 4, None))
     assert dt == TRACK_DT_S
@@ -185,8 +191,9 @@ def build_consistent_results(path: Path) -> Path:
     """3 done records (scales 1, 1.5, 2 of one raw signal per case) + 1 censored. As the engine
     does, each record's raw track acceleration is conditioned (20 Hz low-pass of the stored
     study YAML), stored, and measured with the study's MeasureOptions."""
+    from railquake_cli.measures.conditioning import Conditioning, condition_track
+    from railquake_cli.results.schema import as_stored
     from railquake_cli.study.config import parse_study
-    from railquake_cli.study.engine import Conditioning, as_stored, condition_track
 
     study = parse_study(CONSISTENT_YAML, resolve_records=False)
     m = study.config.measures

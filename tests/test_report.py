@@ -448,8 +448,7 @@ def test_report_renders_in_chromium(report, tmp_path):
 def test_report_of_constructed_results_with_failed_and_censored_cases(runner, tmp_path):
     from test_reduce_factory import _writer, build_known_results
 
-    from railquake_cli.results import CASE_CENSORED
-    from railquake_cli.results import CaseResult
+    from railquake_cli.results import CASE_CENSORED, CaseResult
 
     known = build_known_results(tmp_path / "known.h5")
     out = tmp_path / "known.html"

@@ -14,7 +14,6 @@ import pytest
 
 from railquake_cli.errors import ResultsError
 from railquake_cli.records import RecordMeta
-from railquake_cli.study.engine import as_stored
 from railquake_cli.results import (
     CASE_CENSORED,
     CASE_DONE,
@@ -25,6 +24,7 @@ from railquake_cli.results import (
     ResultsWriter,
     read_results,
 )
+from railquake_cli.results.schema import as_stored
 
 MEASURES = ("PA", "PV", "HI")
 UNITS = {"PA": "g", "PV": "m/s", "HI": "m"}

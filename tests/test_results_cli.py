@@ -26,7 +26,7 @@ from railquake_cli import G_MPS2
 from railquake_cli.cli.main import cli
 from railquake_cli.measures import MEASURE_NAMES, MeasureOptions, intensity_measures
 from railquake_cli.records import read_at2, write_at2
-from railquake_cli.study import results as study_results
+from railquake_cli.study import results as study_results  # the one-release re-export
 
 NAMES = list(MEASURE_NAMES)
 HI, PSD, PD = NAMES.index("HI"), NAMES.index("PSD"), NAMES.index("PD")
@@ -53,17 +53,20 @@ def run_json(runner, args, code=0):
     return json.loads(run(runner, args + ["--json"], code).stdout)
 
 
-def test_state_codes_agree_with_the_results_file():
-    from railquake_cli import reduce
+def test_the_old_results_module_re_exports_the_results_layer():
+    """railquake_cli.study.results stays one release as a re-export of railquake_cli.results."""
+    from railquake_cli import results
 
-    for name in (
-        "CASE_PENDING",
-        "CASE_DONE",
-        "CASE_CENSORED",
-        "CASE_FAILED",
-        "CASE_UNSAFE_AT_ZERO",
-    ):
-        assert getattr(reduce.cov, name) == getattr(study_results, name)
+    assert study_results.__all__ == results.__all__
+    for name in results.__all__:
+        assert getattr(study_results, name) is getattr(results, name), name
+    assert results.STATE_NAMES == {
+        results.CASE_PENDING: "pending",
+        results.CASE_DONE: "done",
+        results.CASE_CENSORED: "censored",
+        results.CASE_FAILED: "failed",
+        results.CASE_UNSAFE_AT_ZERO: "unsafe-at-zero",
+    }
 
 
 # --- rq rank -------------------------------------------------------------------------------
@@ -330,7 +333,7 @@ def test_check_other_record_exceeds_the_minimum(runner, consistent, tmp_path):
 
 
 def _study_conditioned(accel):
-    from railquake_cli.study.engine import Conditioning, condition_track
+    from railquake_cli.measures.conditioning import Conditioning, condition_track
 
     out, dt = condition_track(accel, TRACK_DT_S, Conditioning(20.0, 4, None))
     return out, dt

@@ -14,9 +14,9 @@ import pytest
 from test_engine import TINY, assert_same_results, write_study
 
 from railquake_cli.cli.main import cli
+from railquake_cli.results import CASE_DONE, CASE_PENDING, read_results
 from railquake_cli.results.lock import is_locked
 from railquake_cli.study.progress import parse_duration
-from railquake_cli.results import CASE_DONE, CASE_PENDING, read_results
 
 RQ = [sys.executable, "-m", "railquake_cli"]
 

@@ -52,6 +52,7 @@ from scipy.integrate import solve_ivp
 
 from railquake_cli import G_MPS2
 from railquake_cli.measures import MeasureOptions, intensity_measures, significant_duration
+from railquake_cli.measures.conditioning import Conditioning
 from railquake_cli.model import integrator
 from railquake_cli.model.bridge import _lateral_matrices, build_bridge
 from railquake_cli.model.params import BridgeParams, ModelParams
@@ -62,8 +63,8 @@ from railquake_cli.model.run import (
     prepare_case,
 )
 from railquake_cli.records import load_record
-from railquake_cli.study.engine import CaseTask, Conditioning, run_case
 from railquake_cli.results import CASE_DONE
+from railquake_cli.study.engine import CaseTask, run_case
 from railquake_cli.study.search import SearchSettings
 
 REFERENCE_MEASURE_TOL = 0.01  # test 1: PV, PD, SdT1, PSD of the engine vs the ODE reference

@@ -22,8 +22,7 @@ from pathlib import Path
 import numpy as np
 import scipy.stats
 
-from railquake_cli.results import CASE_DONE
-from railquake_cli.results import read_results
+from railquake_cli.results import CASE_DONE, read_results
 
 STUDIES = (
     ("ref", "dt 2.5e-4 s (reference)"),

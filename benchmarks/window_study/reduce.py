@@ -17,8 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from railquake_cli.results import CASE_DONE
-from railquake_cli.results import read_results
+from railquake_cli.results import CASE_DONE, read_results
 
 WINDOWS = (("a595", "Arias 5-95 %"), ("a298", "Arias 2-98 %"), ("whole", "whole record"))
 

@@ -636,7 +636,7 @@ def study_conditioning(res: StudyResults) -> tuple[Any | None, str]:
     study = stored_study(res)
     if study is None:
         return None, "none (the results file holds no study configuration)"
-    from railquake_cli.study.engine import Conditioning
+    from railquake_cli.measures.conditioning import Conditioning
 
     cond = Conditioning.from_config(study.config.measures)
     return cond, "as the study's measures: section, " + cond.describe()
@@ -748,7 +748,7 @@ def check_command(
         cond = None
         cond_note = "none" + (" (exported by `rq track`: already conditioned)" if exported else "")
     if cond is not None:
-        from railquake_cli.study.engine import condition_motion
+        from railquake_cli.measures.conditioning import condition_motion
 
         if vel is not None and disp is not None:
             (accel, vel, disp), dt = condition_motion((accel, vel, disp), dt, cond)
@@ -888,8 +888,7 @@ def track_command(
 
     from railquake_cli import G_MPS2
     from railquake_cli.records import write_at2, write_peer_series
-    from railquake_cli.results import CASE_DONE
-    from railquake_cli.results import STATE_NAMES
+    from railquake_cli.results import CASE_DONE, STATE_NAMES
 
     guard_outputs(
         (("-o", output), ("--velocity", velocity_out), ("--displacement", displacement_out)),
@@ -1044,8 +1043,8 @@ def plot_command(
     (--format). The fragility case is (--fragility-speed, --fragility-period), by default the
     middle studied speed and period, for that period's band measure.
     """
-    from railquake_cli.report import plots
     from railquake_cli.reduce.limits import locate_period, locate_speed
+    from railquake_cli.report import plots
 
     fmts = tuple(f.strip().lower() for f in formats.split(",") if f.strip())
     bad = [f for f in fmts if f not in ("png", "pdf", "svg")]

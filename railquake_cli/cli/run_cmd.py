@@ -15,7 +15,6 @@ import click
 from railquake_cli.cli.output import info, json_option, print_json, print_table
 from railquake_cli.errors import InputError
 from railquake_cli.report.documents import status_data
-from railquake_cli.study.progress import Progress, format_duration, parse_duration
 from railquake_cli.results import (
     CASE_CENSORED,
     CASE_DONE,
@@ -24,6 +23,7 @@ from railquake_cli.results import (
     STATE_NAMES,
     CaseResult,
 )
+from railquake_cli.study.progress import Progress, format_duration, parse_duration
 
 # --------------------------------------------------------------------------------------------
 # progress output

@@ -337,9 +337,9 @@ def select_cloud(
 
 def _spec_location(spec: str) -> tuple[str, str] | None:
     """(prefix, path) of a folder spec (``peer:DIR`` or a plain path), None for bundled sets."""
-    from railquake_cli.records.sources import _split_scheme
+    from railquake_cli.records.sources import split_scheme
 
-    scheme, rest = _split_scheme(spec)
+    scheme, rest = split_scheme(spec)
     if scheme == "peer":
         return "peer:", rest
     if scheme is None:

@@ -63,7 +63,7 @@ def _resolve(path: str, base_dir: str | os.PathLike[str] | None) -> str:
     return os.path.join(os.fspath(base_dir), path)
 
 
-def _split_scheme(text: str) -> tuple[str | None, str]:
+def split_scheme(text: str) -> tuple[str | None, str]:
     match = _SCHEME_RE.match(text)
     if match is None:
         return None, text
@@ -100,7 +100,7 @@ def open_source(
     text = str(spec).strip()
     if not text:
         raise RecordError(f"empty record source; expected one of {EXPECTED_SOURCES}")
-    scheme, rest = _split_scheme(text)
+    scheme, rest = split_scheme(text)
     if scheme == PREFIX:
         if rest not in BUNDLED_SETS:
             raise RecordError(
@@ -161,7 +161,7 @@ def load_record(
     """
     text = str(name).strip()
     cat = _resolve(os.fspath(catalogue), base_dir) if catalogue is not None else None
-    scheme, rest = _split_scheme(text)
+    scheme, rest = split_scheme(text)
     if scheme == PREFIX:
         set_name, sep, record_id = rest.partition("/")
         if set_name not in BUNDLED_SETS:

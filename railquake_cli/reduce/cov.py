@@ -23,9 +23,9 @@ from railquake_cli.results.schema import (
     CASE_CENSORED,
     CASE_DONE,
     CASE_FAILED,
-    CASE_PENDING,
     CASE_UNSAFE_AT_ZERO,
 )
+
 
 @dataclass(frozen=True)
 class CaseCounts:

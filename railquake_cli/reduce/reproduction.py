@@ -107,8 +107,8 @@ def read_export(folder: str | Path, name: str = "") -> Any:
 def _read_exports(root: Path, slices: Sequence[Path], name: str) -> Any:
     from railquake_cli.measures import MEASURE_NAMES, MEASURE_UNITS
     from railquake_cli.records import RecordMeta
-    from railquake_cli.results.export import measure_column
     from railquake_cli.results import STATE_NAMES, StudyResults
+    from railquake_cli.results.export import measure_column
 
     rows: list[dict[str, str]] = []
     for s in slices:

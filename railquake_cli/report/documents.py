@@ -300,8 +300,8 @@ def limits_document(
 def status_data(path: str | Path) -> dict[str, Any]:
     """The content of ``rq status --json`` for a results file."""
     from railquake_cli import __version__
-    from railquake_cli.results.lock import is_locked
     from railquake_cli.results import STATE_NAMES, read_results
+    from railquake_cli.results.lock import is_locked
 
     res = read_results(path)
     counts = {s: res.count(s) for s in STATE_NAMES}

@@ -165,7 +165,6 @@ def _axis_index(axis: NDArray[np.float64], value: float) -> int | None:
     return int(hits[0]) if hits.size else None
 
 
-
 _HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
 
 
@@ -453,7 +452,9 @@ def _read(path: Path, f: Any) -> StudyResults:
         format_version=version,
         realizations=int(f.attrs.get("realizations", 1)),
         limit_mode=(
-            np.vectorize(lambda b: decode_text(b).strip("\x00"), otypes=[str])(cases["limit_mode"][...])
+            np.vectorize(lambda b: decode_text(b).strip("\x00"), otypes=[str])(
+                cases["limit_mode"][...]
+            )
             if "limit_mode" in cases
             else None
         ),
@@ -497,4 +498,3 @@ def read_header(path: Path | str) -> dict[str, Any]:
             "config_canonical": decode_text(f.attrs.get("config_canonical", "")),
             "format_version": int(f.attrs.get("format_version", -1)),
         }
-

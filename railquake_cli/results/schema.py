@@ -168,7 +168,6 @@ SESSION_DTYPE = np.dtype(
 )
 
 
-
 def encode_fixed(text: str, nbytes: int) -> bytes:
     """UTF-8 bytes of ``text`` cut to at most ``nbytes`` without splitting a character."""
     raw = text.encode("utf-8")
@@ -182,3 +181,8 @@ def decode_text(value: Any) -> str:
         return bytes(value).decode("utf-8", errors="replace")
     return str(value)
 
+
+def as_stored(x: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The values as the results file stores them (float32), back in float64: the study measures
+    exactly what it stores, so `rq track` → `rq check` reproduces the measures."""
+    return np.asarray(np.asarray(x, dtype=np.float32), dtype=np.float64)

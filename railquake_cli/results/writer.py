@@ -17,7 +17,7 @@ import os
 import platform
 import socket
 import sys
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -507,9 +507,7 @@ def _create_layout(
         rm.attrs["units"] = unit_array
         make("realization_chosen", np.int8, -1, None)
     prov = f.create_group("provenance")
-    prov.create_dataset(
-        "sessions", shape=(0,), maxshape=(None,), dtype=SESSION_DTYPE, chunks=(16,)
-    )
+    prov.create_dataset("sessions", shape=(0,), maxshape=(None,), dtype=SESSION_DTYPE, chunks=(16,))
 
 
 CASE_DATASETS = (

@@ -26,10 +26,10 @@ import numpy as np
 
 def _tasks(study_path: str, n_cases: int, method: str | None = None) -> list[Any]:
     from railquake_cli.study.config import load_study
-    from railquake_cli.study.engine import _load_records, build_tasks, task_order
+    from railquake_cli.study.engine import build_tasks, load_records, task_order
 
     study = load_study(study_path)
-    tasks = build_tasks(study, _load_records(study))
+    tasks = build_tasks(study, load_records(study))
     order = task_order(study.shape)
     picked = [tasks[idx] for idx in order[:: max(1, len(order) // n_cases)][:n_cases]]
     if method is not None:
@@ -47,8 +47,9 @@ def _tasks(study_path: str, n_cases: int, method: str | None = None) -> list[Any
 def overhead(study_path: str, n_cases: int = 6) -> dict[str, Any]:
     """Where the time of a case goes (one process, no pool)."""
     from railquake_cli.measures import MEASURE_NAMES, MEASURE_UNITS, intensity_measures
-    from railquake_cli.study.engine import condition_motion, run_case
+    from railquake_cli.measures.conditioning import condition_motion
     from railquake_cli.results import ResultsWriter
+    from railquake_cli.study.engine import run_case
     from railquake_cli.study.search import find_limit
 
     tasks = _tasks(study_path, n_cases)
@@ -140,8 +141,8 @@ def overhead(study_path: str, n_cases: int = 6) -> dict[str, Any]:
 
 def methods(study_path: str, n_cases: int = 8) -> dict[str, Any]:
     """Bisection vs Illinois on the same cases and final bracket width."""
-    from railquake_cli.study.engine import run_case
     from railquake_cli.results import CASE_CENSORED, CASE_DONE
+    from railquake_cli.study.engine import run_case
 
     out: dict[str, Any] = {"study": study_path}
     limits: dict[str, list[float]] = {}
@@ -267,8 +268,8 @@ def writer_throughput(n_cases: int = 600, samples: int = 10_500, seed: int = 0) 
     written and flushed per case as ``rq run`` does."""
     import railquake_cli.study.engine as engine
     from railquake_cli.measures import MEASURE_NAMES
-    from railquake_cli.study.config import load_study
     from railquake_cli.results import CASE_DONE, CaseResult
+    from railquake_cli.study.config import load_study
 
     rng = np.random.default_rng(seed)
     track = [rng.standard_normal(samples) * s for s in (1.0, 0.1, 0.01)]

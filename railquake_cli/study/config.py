@@ -5,7 +5,8 @@ keys and types (unknown keys are errors), the ``train``/``contact``/``track``/``
 ``criterion``/``solver`` sections are mapped onto :class:`~railquake_cli.model.params.ModelParams`
 through ``with_overrides`` and the records are resolved through the records layer. Every error is
 a :class:`~railquake_cli.errors.ConfigError` reading ``FILE:LINE: key.path: what is wrong, what is
-expected`` (the line from a node-tracking YAML compose). Every key and default is documented in
+expected`` (the line from a node-tracking YAML compose, :mod:`railquake_cli.study.yamlmap`). Every
+key and default is documented in
 ``docs/config.md``.
 
 The config hash is the sha256 of a canonical JSON of what determines the results: the validated
@@ -32,6 +33,15 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from railquake_cli.errors import ConfigError, InputError, ParameterError
+from railquake_cli.study.yamlmap import (
+    KeyPath,
+    Loader,
+    Source,
+    check_expansion,
+    line_map,
+    pydantic_error,
+    yaml_error,
+)
 
 TOP_LEVEL_KEYS = (
     "name",
@@ -50,147 +60,14 @@ TOP_LEVEL_KEYS = (
     "execution",
 )
 
-# --------------------------------------------------------------------------------------------
-# YAML with line numbers
-
-
-class _Loader(yaml.SafeLoader):
-    """SafeLoader that also reads ``1e5`` / ``9.8e5`` as floats (YAML 1.1 wants ``9.8e+5``)."""
-
-
-_Loader.yaml_implicit_resolvers = {
-    key: list(value) for key, value in yaml.SafeLoader.yaml_implicit_resolvers.items()
-}
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(
-        r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
-        |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
-        |[-+]?\.[0-9_]+(?:[eE][-+]?[0-9]+)?)$""",
-        re.X,
-    ),
-    list("-+0123456789."),
-)
-
-Path_ = tuple[str | int, ...]
-
-
-# Bounds of hostile input (docs/config.md, "Bounds"): a YAML document expands (aliases followed)
-# to at most this many values, a grid axis has at most MAX_AXIS_VALUES values, and a study has at
-# most execution.max_cases cases (default DEFAULT_MAX_CASES).
-MAX_YAML_VALUES = 200_000
-MAX_YAML_DEPTH = 200
+# Bounds of hostile input (docs/config.md, "Bounds"; the YAML document's own bounds are in
+# railquake_cli.study.yamlmap): a grid axis has at most MAX_AXIS_VALUES values, and a study has
+# at most execution.max_cases cases (default DEFAULT_MAX_CASES).
 MAX_AXIS_VALUES = 10_000
 DEFAULT_MAX_CASES = 100_000
 # values a user could mean (docs/config.md): train speeds [km/h] and bridge periods T1 [s]
 SPEED_BOUNDS_KMH = (10.0, 600.0)
 PERIOD_BOUNDS_S = (0.05, 10.0)
-
-
-def _check_expansion(root: yaml.Node, where: str) -> None:
-    """ConfigError naming the line of a recursive alias, of a document nested too deeply, or of
-    one whose aliases expand it past MAX_YAML_VALUES (a "billion laughs" bomb); linear in the
-    number of distinct nodes (each node's expanded size is computed once)."""
-    size: dict[int, int] = {}
-    on_path: set[int] = set()
-    stack: list[tuple[yaml.Node, int]] = [(root, 0)]
-    while stack:
-        node, depth = stack.pop()
-        key = id(node)
-        children: list[yaml.Node] = []
-        if isinstance(node, yaml.MappingNode):
-            for k, v in node.value:
-                children += [k, v]
-        elif isinstance(node, yaml.SequenceNode):
-            children = list(node.value)
-        if key in size:
-            continue
-        if key in on_path:  # all children done: its size
-            on_path.discard(key)
-            total = 1 + sum(size[id(c)] for c in children)
-            size[key] = total
-            if total > MAX_YAML_VALUES:
-                raise ConfigError(
-                    f"{where}:{node.start_mark.line + 1}: (top level): YAML aliases expand this "
-                    f"to more than {MAX_YAML_VALUES} values; expected a study file without "
-                    "alias bombs"
-                )
-            continue
-        if depth > MAX_YAML_DEPTH:
-            raise ConfigError(
-                f"{where}:{node.start_mark.line + 1}: (top level): nested more than "
-                f"{MAX_YAML_DEPTH} levels deep; expected a study file"
-            )
-        on_path.add(key)
-        stack.append((node, depth))
-        for child in children:
-            if id(child) in on_path:
-                raise ConfigError(
-                    f"{where}:{child.start_mark.line + 1}: (top level): recursive YAML alias "
-                    "(an anchor used inside itself); expected values that do not contain "
-                    "themselves"
-                )
-            if id(child) not in size:
-                stack.append((child, depth + 1))
-
-
-def _line_map(
-    node: yaml.Node,
-    path: Path_,
-    lines: dict[Path_, int],
-    where: str,
-    seen_nodes: set[int] | None = None,
-) -> None:
-    lines.setdefault(path, node.start_mark.line + 1)
-    # an aliased node is mapped once, at its anchor (its other paths get their parent's line):
-    # walking every alias path would be exponential in an alias bomb
-    seen_nodes = set() if seen_nodes is None else seen_nodes
-    if id(node) in seen_nodes:
-        return
-    seen_nodes.add(id(node))
-    if isinstance(node, yaml.MappingNode):
-        seen: set[str] = set()
-        for key_node, value_node in node.value:
-            key = str(key_node.value)
-            if key in seen:
-                raise ConfigError(
-                    f"{where}:{key_node.start_mark.line + 1}: {_dotted(path + (key,))}: "
-                    "duplicate key; expected each key once"
-                )
-            seen.add(key)
-            lines[path + (key,)] = key_node.start_mark.line + 1
-            _line_map(value_node, path + (key,), lines, where, seen_nodes)
-    elif isinstance(node, yaml.SequenceNode):
-        for index, item in enumerate(node.value):
-            lines[path + (index,)] = item.start_mark.line + 1
-            _line_map(item, path + (index,), lines, where, seen_nodes)
-
-
-def _dotted(path: Sequence[str | int]) -> str:
-    out = ""
-    for part in path:
-        if isinstance(part, int):
-            out += f"[{part}]"
-        else:
-            out += ("." if out else "") + str(part)
-    return out or "(top level)"
-
-
-@dataclass(frozen=True)
-class _Source:
-    """Where a config came from, to turn key paths into ``FILE:LINE`` messages."""
-
-    file: str
-    lines: Mapping[Path_, int]
-
-    def line(self, path: Sequence[str | int]) -> int:
-        path = tuple(path)
-        while path and path not in self.lines:
-            path = path[:-1]
-        return self.lines.get(path, 1)
-
-    def error(self, path: Sequence[str | int], message: str) -> ConfigError:
-        return ConfigError(f"{self.file}:{self.line(path)}: {_dotted(path)}: {message}")
 
 
 # --------------------------------------------------------------------------------------------
@@ -391,11 +268,11 @@ class Study:
     periods_s: tuple[float, ...]
     canonical: str
     sha256: str
-    lines: Mapping[Path_, int] = dataclasses.field(default_factory=dict)
+    lines: Mapping[KeyPath, int] = dataclasses.field(default_factory=dict)
 
     def error(self, path: Sequence[str | int], message: str) -> ConfigError:
         """A ``FILE:LINE: key.path: message`` error about this study's key ``path``."""
-        return _Source(str(self.path), self.lines).error(path, message)
+        return Source(str(self.path), self.lines).error(path, message)
 
     @property
     def name(self) -> str:
@@ -440,15 +317,6 @@ def load_study(path: str | Path, resolve_records: bool = True) -> Study:
     return parse_study(text, str(p), base_dir=p.parent, resolve_records=resolve_records)
 
 
-def _yaml_error(exc: yaml.YAMLError, file: str) -> ConfigError:
-    mark = getattr(exc, "problem_mark", None)
-    line = mark.line + 1 if mark is not None else 1
-    problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-    if isinstance(exc, yaml.constructor.ConstructorError) and "tag" in str(problem):
-        problem = f"{problem}; only plain YAML values are read (no !!python or other tags)"
-    return ConfigError(f"{file}:{line}: (top level): not valid YAML ({problem})")
-
-
 def parse_study(
     text: str,
     file: str = "<study>",
@@ -457,29 +325,29 @@ def parse_study(
 ) -> Study:
     """Validate a study given as text (see :func:`load_study`)."""
     try:
-        node = yaml.compose(text, Loader=_Loader)
+        node = yaml.compose(text, Loader=Loader)
     except yaml.YAMLError as exc:
-        raise _yaml_error(exc, file) from None
+        raise yaml_error(exc, file) from None
     except RecursionError:
         raise ConfigError(
             f"{file}:1: (top level): nested too deeply to read; expected a study file"
         ) from None
     if node is None:
         raise ConfigError(f"{file}:1: (top level): the file is empty; expected a study mapping")
-    _check_expansion(node, file)
-    lines: dict[Path_, int] = {}
-    _line_map(node, (), lines, file)
-    src = _Source(file, lines)
+    check_expansion(node, file)
+    lines: dict[KeyPath, int] = {}
+    line_map(node, (), lines, file)
+    src = Source(file, lines)
     try:
-        data = yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
+        data = yaml.load(text, Loader=Loader)  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as exc:  # e.g. a !!python/object tag: refused, nothing is run
-        raise _yaml_error(exc, file) from None
+        raise yaml_error(exc, file) from None
     if not isinstance(data, dict):
         raise src.error((), "expected a mapping of study keys (name, records, speeds_kmh, ...)")
     try:
         config = StudyConfig.model_validate(data)
     except ValidationError as exc:
-        raise _pydantic_error(exc, src, data) from None
+        raise pydantic_error(exc, src, data, StudyConfig) from None
 
     speeds = _grid(config.speeds_kmh, "speeds_kmh", "km/h", src, SPEED_BOUNDS_KMH)
     periods = _grid(config.periods_s, "periods_s", "s", src, PERIOD_BOUNDS_S)
@@ -508,145 +376,7 @@ def parse_study(
     )
 
 
-def _expected_keys(model: type[BaseModel], loc: Sequence[str | int]) -> list[str] | None:
-    """Field names allowed at ``loc`` (the mapping holding an unknown key), or None."""
-    current: Any = model
-    for part in loc:
-        if isinstance(part, int):
-            continue
-        if not (isinstance(current, type) and issubclass(current, BaseModel)):
-            return None
-        fieldinfo = current.model_fields.get(part)
-        if fieldinfo is None:
-            by_alias = {f.alias: f for f in current.model_fields.values() if f.alias}
-            fieldinfo = by_alias.get(part)
-            if fieldinfo is None:
-                return None
-        current = _model_of(fieldinfo.annotation)
-    if isinstance(current, type) and issubclass(current, BaseModel):
-        return sorted(f.alias or name for name, f in current.model_fields.items())
-    return None
-
-
-def _model_of(annotation: Any) -> Any:
-    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
-        return annotation
-    for arg in getattr(annotation, "__args__", ()) or ():
-        found = _model_of(arg)
-        if found is not None:
-            return found
-    return None
-
-
-_EXPECT = {
-    "int_parsing": "expected a whole number",
-    "int_type": "expected a whole number",
-    "int_from_float": "expected a whole number",
-    "float_parsing": "expected a number",
-    "float_type": "expected a number",
-    "string_type": "expected a string",
-    "bool_parsing": "expected true or false",
-    "bool_type": "expected true or false",
-    "list_type": "expected a list",
-    "dict_type": "expected a mapping",
-    "model_type": "expected a mapping",
-    "model_attributes_type": "expected a mapping",
-}
-
-
-def _pydantic_error(exc: ValidationError, src: _Source, data: Any) -> ConfigError:
-    errors = exc.errors(include_url=False)
-    # a union (list | range) reports one error per branch: prefer the branch the input is
-    chosen = _pick_error(errors, data)
-    loc = [p for p in chosen["loc"] if not _is_branch_tag(p)]
-    kind = chosen["type"]
-    value = _value_at(data, loc)
-    if kind == "extra_forbidden":
-        allowed = _expected_keys(StudyConfig, loc[:-1]) or []
-        hint = difflib.get_close_matches(str(loc[-1]), allowed, n=1)
-        did = f" (did you mean {hint[0]}?)" if hint else ""
-        return src.error(loc, f"unknown key{did}; expected one of {', '.join(allowed)}")
-    if kind == "missing":
-        return src.error(loc[:-1] if len(loc) > 1 else (), f"missing key {loc[-1]!r}")
-    msg = chosen["msg"]
-    if msg.startswith("Value error, "):
-        msg = msg[len("Value error, ") :]
-    expected = _EXPECT.get(kind)
-    shown = f"{value!r}: " if value is not _MISSING and not isinstance(value, dict | list) else ""
-    if expected:
-        return src.error(loc, f"{shown}{expected}")
-    if kind == "literal_error":
-        return src.error(loc, f"{shown}{msg[0].lower() + msg[1:]}")
-    return src.error(loc, f"{shown}{msg[0].lower() + msg[1:]}")
-
-
-_MISSING = object()
-
-
-_TAG_WORDS = {
-    "str": "a string",
-    "int": "a whole number",
-    "float": "a number",
-    "bool": "true or false",
-    "GridRange": "a range {from:, to:, step:}",
-}
-
-
-def _is_branch_tag(part: Any) -> bool:
-    return isinstance(part, str) and (part in _TAG_WORDS or part.startswith(("list[", "dict[")))
-
-
-def _tag_words(tag: str) -> str:
-    if tag.startswith("list["):
-        return "a list"
-    if tag.startswith("dict["):
-        return "a mapping"
-    return _TAG_WORDS.get(tag, tag)
-
-
-def _tag_matches(tag: str, value: Any) -> bool:
-    if tag.startswith("list["):
-        return isinstance(value, list)
-    if tag.startswith("dict[") or tag == "GridRange":
-        return isinstance(value, dict)
-    if tag == "str":
-        return isinstance(value, str)
-    return False
-
-
-def _pick_error(errors: Sequence[Any], data: Any) -> Any:
-    """The error of the union branch the input is (or a combined one when it is none)."""
-    branches: list[str] = []
-    for err in errors:
-        loc = err["loc"]
-        tags = [p for p in loc if _is_branch_tag(p)]
-        if not tags:
-            return err
-        before = [p for p in loc[: loc.index(tags[0])]]
-        if _tag_matches(tags[0], _value_at(data, before)):
-            return err
-        branches.append(tags[0])
-    first = errors[0]
-    loc = first["loc"]
-    tags = [p for p in loc if _is_branch_tag(p)]
-    if tags:
-        base = tuple(loc[: loc.index(tags[0])])
-        words = list(dict.fromkeys(_tag_words(t) for t in branches))
-        return {"loc": base, "type": "union", "msg": "expected " + " or ".join(words)}
-    return first
-
-
-def _value_at(data: Any, loc: Sequence[Any]) -> Any:
-    current = data
-    for part in loc:
-        try:
-            current = current[part]
-        except (KeyError, IndexError, TypeError):
-            return _MISSING
-    return current
-
-
-def _check_size(config: StudyConfig, n: int, src: _Source, what: str) -> None:
+def _check_size(config: StudyConfig, n: int, src: Source, what: str) -> None:
     """Refuse a grid larger than execution.max_cases, at the line of its longest axis."""
     limit = config.execution.max_cases
     if n <= limit:
@@ -670,7 +400,7 @@ def _grid(
     value: list[float] | GridRange,
     key: str,
     unit: str,
-    src: _Source,
+    src: Source,
     bounds: tuple[float, float] = (0.0, math.inf),
 ) -> tuple[float, ...]:
     if not isinstance(value, GridRange) and len(value) > MAX_AXIS_VALUES:
@@ -704,7 +434,7 @@ def _grid(
 _PARAM_MESSAGE = re.compile(r"^(?P<path>[A-Za-z_][\w.]*)(?: = (?P<value>.*?))?: (?P<what>.*)$")
 
 
-def _model_params(config: StudyConfig, src: _Source) -> Any:
+def _model_params(config: StudyConfig, src: Source) -> Any:
     from railquake_cli.model.params import ModelParams
 
     params = ModelParams()
@@ -751,7 +481,7 @@ def _model_params(config: StudyConfig, src: _Source) -> Any:
     return result
 
 
-def _parameter_error(exc: ParameterError, section: str, src: _Source) -> ConfigError:
+def _parameter_error(exc: ParameterError, section: str, src: Source) -> ConfigError:
     text = str(exc)
     match = _PARAM_MESSAGE.match(text)
     if match is None:
@@ -764,7 +494,7 @@ def _parameter_error(exc: ParameterError, section: str, src: _Source) -> ConfigE
     return src.error(path, f"{value}: {what}" if value is not None else what)
 
 
-def _measure_options(config: StudyConfig, src: _Source) -> Any:
+def _measure_options(config: StudyConfig, src: Source) -> Any:
     from railquake_cli.measures import MeasureOptions
 
     m = config.measures
@@ -788,7 +518,7 @@ def _measure_options(config: StudyConfig, src: _Source) -> Any:
         raise src.error(("measures",), str(exc)) from None
 
 
-def _resolve_records(config: StudyConfig, src: _Source, base_dir: Path) -> tuple[StudyRecord, ...]:
+def _resolve_records(config: StudyConfig, src: Source, base_dir: Path) -> tuple[StudyRecord, ...]:
     from railquake_cli.records import open_source
 
     out: list[StudyRecord] = []
@@ -838,7 +568,7 @@ def _resolve_records(config: StudyConfig, src: _Source, base_dir: Path) -> tuple
     return tuple(out)
 
 
-def _check_window(window: WindowConfig, records: Sequence[StudyRecord], src: _Source) -> None:
+def _check_window(window: WindowConfig, records: Sequence[StudyRecord], src: Source) -> None:
     if window.start_s is None or window.duration_s is None:
         return
     end = window.start_s + window.duration_s
@@ -866,8 +596,8 @@ _SELECTION_KEYS = {
 def _selection_ids(
     entry: RecordsEntry,
     metas: list[Any],
-    src: _Source,
-    where: Path_,
+    src: Source,
+    where: KeyPath,
     base_dir: Path,
 ) -> list[str]:
     from railquake_cli.records import selection as sel

@@ -5,9 +5,8 @@ keys and types (unknown keys are errors), the ``train``/``contact``/``track``/``
 ``criterion``/``solver`` sections are mapped onto :class:`~railquake_cli.model.params.ModelParams`
 through ``with_overrides`` and the records are resolved through the records layer. Every error is
 a :class:`~railquake_cli.errors.ConfigError` reading ``FILE:LINE: key.path: what is wrong, what is
-expected`` (the line from a node-tracking YAML compose, :mod:`railquake_cli.study.yamlmap`). Every
-key and default is documented in
-``docs/config.md``.
+expected`` (the line from a node-tracking YAML compose, :mod:`railquake_cli.study.yamlmap`).
+Every key and default is documented in ``docs/config.md``.
 
 The config hash is the sha256 of a canonical JSON of what determines the results: the validated
 sections with every default filled in, the resolved record list and the effective model

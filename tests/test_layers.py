@@ -69,7 +69,7 @@ def layer_of(module: str) -> str | None:
     parts = module.split(".")
     if parts[0] != "railquake_cli":
         return None
-    return "" if len(parts) == 1 else parts[1]
+    return "" if len(parts) == 1 or parts[1] == "__init__" else parts[1]
 
 
 def layer_offences(module: str, imported: str) -> str | None:
@@ -192,3 +192,60 @@ def test_the_check_sees_every_layer():
     layers = {layer_of(m) for _, m in _modules(PACKAGE)}
     assert set(TIER) | ENTRY >= layers, f"modules outside the order: {layers - set(TIER) - ENTRY}"
     assert {"cli", "report", "bench", "study", "reduce", "results", "model"} <= layers
+
+
+# --- the picture in docs/architecture.md, drawn from the code ---------------------------------
+
+PICTURE_BEGIN = (
+    "<!-- layer picture: drawn from the code by `python tests/test_layers.py`; do not edit -->"
+)
+PICTURE_END = "<!-- end of layer picture -->"
+
+
+def layer_picture() -> str:
+    """The layers top to bottom, each with its modules and the layers it imports (read from the
+    code's imports, top level and inside functions)."""
+    modules: dict[str, list[str]] = {}
+    uses: dict[str, set[str]] = {}
+    for path, module in _modules(PACKAGE):
+        layer = layer_of(module)
+        assert layer is not None
+        name = path.relative_to(PACKAGE).as_posix()
+        modules.setdefault(layer, []).append(name)
+        for _, imported, _ in _imports(_parse(path), module):
+            other = layer_of(imported)
+            if other is None or other == layer:
+                continue
+            if other not in TIER and imported.count(".") == 1:
+                other = ""  # a name of the package's __init__
+            uses.setdefault(layer, set()).add(other if other else "__init__")
+    order = sorted(modules, key=lambda la: (-TIER.get(la, 99), la))
+    lines = ["```"]
+    for layer in order:
+        shown = layer if layer else "(package)"
+        below = ", ".join(sorted(uses.get(layer, set()), key=lambda la: (-TIER.get(la, 0), la)))
+        tier = "entry" if layer in ENTRY else f"tier {TIER[layer]}"
+        lines.append(f"{shown:<9} {tier:<7} imports: {below or '-'}")
+        names = [m.split("/", 1)[1] if "/" in m else m for m in sorted(modules[layer])]
+        row = "  "
+        for n in names:
+            if len(row) + len(n) + 1 > 100:
+                lines.append(row.rstrip())
+                row = "  "
+            row += n + " "
+        lines.append(row.rstrip())
+    lines.append("```")
+    return "\n".join(lines)
+
+
+def test_the_picture_in_the_docs_is_drawn_from_the_code():
+    doc = (ROOT / "docs" / "architecture.md").read_text(encoding="utf-8")
+    assert PICTURE_BEGIN in doc and PICTURE_END in doc, "docs/architecture.md lost its picture"
+    shown = doc.split(PICTURE_BEGIN, 1)[1].split(PICTURE_END, 1)[0].strip()
+    assert shown == layer_picture(), (
+        "docs/architecture.md's layer picture is stale: python tests/test_layers.py prints it"
+    )
+
+
+if __name__ == "__main__":
+    print(layer_picture())

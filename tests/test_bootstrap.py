@@ -71,10 +71,42 @@ def test_same_seed_same_numbers_and_missing_values_stay_out():
     assert np.all(np.isnan(b4.cov_ci[0, 0])) and b4.ties(0, 0) == []
 
 
-def test_rank_json_and_csv_carry_intervals_chances_and_ties(tmp_path):
-    from test_reduce_factory import build_consistent_results
+def _six_record_results(path):
+    """6 done records x 2 speeds x 3 periods of lognormal measures (enough for intervals)."""
+    from test_reduce_factory import _writer
 
-    path = build_consistent_results(tmp_path / "c.h5")
+    from railquake_cli.measures import MEASURE_NAMES
+    from railquake_cli.results import CASE_DONE, CaseResult
+
+    speeds, periods = [200.0, 300.0], [0.3, 0.7, 1.1]
+    rng = np.random.default_rng(5)
+    w = _writer(path, "six", 6, speeds, periods)
+    for j in range(len(speeds)):
+        for k in range(len(periods)):
+            spread = rng.uniform(0.05, 0.6, size=len(MEASURE_NAMES))
+            for r in range(6):
+                vals = np.exp(rng.normal(0.0, spread))
+                w.write_case(
+                    r,
+                    j,
+                    k,
+                    CaseResult(
+                        state=CASE_DONE,
+                        limit_pga_g=0.1 + 0.01 * r,
+                        max_qp_at_limit=0.79,
+                        measures=dict(zip(MEASURE_NAMES, vals.tolist(), strict=True)),
+                        track_accel_mps2=rng.normal(size=50),
+                        track_dt_s=0.01,
+                        n_evaluations=3,
+                    ),
+                )
+    w.set_status("complete")
+    w.close()
+    return path
+
+
+def test_rank_json_and_csv_carry_intervals_chances_and_ties(tmp_path):
+    path = _six_record_results(tmp_path / "six.h5")
     runner = CliRunner()
     out = runner.invoke(cli, ["rank", str(path), "--json", "--bootstrap", "500", "--seed", "1"])
     assert out.exit_code == 0, out.output
@@ -87,6 +119,7 @@ def test_rank_json_and_csv_carry_intervals_chances_and_ties(tmp_path):
     assert sum(doc["p_best"][key_v][key_t].values()) == pytest.approx(1.0)
     assert sum(doc["p_best_period"][key_t].values()) == pytest.approx(1.0)
     assert doc["ties"][key_t][0] in doc["measures"]
+    assert not any(doc["too_few"].values()) and doc["bootstrap"]["min_records"] == 5
     assert all("p_best" in b for b in doc["bands"])
     assert doc["bootstrap"]["n_resamples"] == 500 and "BCa" in doc["bootstrap"]["method"]
     again = json.loads(
@@ -101,6 +134,24 @@ def test_rank_json_and_csv_carry_intervals_chances_and_ties(tmp_path):
     assert csv_text.splitlines()[0].endswith("tied_at_period")
     text = runner.invoke(cli, ["rank", str(path), "--bootstrap", "200"]).stdout
     assert "Best per period over the record resamples" in text
+
+
+def test_rank_says_when_too_few_records_remain(tmp_path):
+    """3 records with a limit (< MIN_RECORDS): no interval, no chance, no winner, said plainly."""
+    from test_reduce_factory import build_consistent_results
+
+    path = build_consistent_results(tmp_path / "c.h5")
+    runner = CliRunner()
+    doc = json.loads(runner.invoke(cli, ["rank", str(path), "--json", "--bootstrap", "300"]).stdout)
+    assert all(doc["too_few"].values())
+    assert all(all(row.values()) for row in doc["too_few_by_speed"].values())
+    assert all(v is None for rows in doc["cov_ci90"]["PA"] for pair in rows for v in pair)
+    assert all(p is None for p in doc["p_best_period"]["0.3"].values())
+    assert doc["ties"] == {"0.3": [], "0.7": []}
+    assert all(b["p_best"] is None for b in doc["bands"])
+    assert doc["cov"]["PA"][0][0] is not None  # the point estimates stay
+    text = runner.invoke(cli, ["rank", str(path), "--bootstrap", "300"]).stdout
+    assert "too few records" in text and "at least 5" in text
 
 
 def test_derailment_probability_is_the_lognormal_fit_with_an_interval():
@@ -142,3 +193,37 @@ def test_check_json_reports_the_derailment_probability(tmp_path):
     doc = json.loads(out.stdout)
     lo, hi = doc["p_derailment_ci90"]
     assert 0.0 <= lo <= doc["p_derailment"] <= hi <= 1.0
+
+
+@pytest.mark.parametrize("n_records", [2, 3, 4])
+def test_too_few_records_give_no_interval_no_chance_and_no_winner(n_records):
+    """Below MIN_RECORDS records with a limit a cell's resamples are too few to say anything:
+    NaN intervals and chances, no ties, and the period's ranking over speeds is too few too;
+    the other cells keep their numbers exactly."""
+    from railquake_cli.reduce.bootstrap import MIN_RECORDS
+
+    rng = np.random.default_rng(3)
+    x = rng.lognormal(0.0, 0.3, size=(8, 2, 3, 4))
+    y = x.copy()
+    y[n_records:, 1, 2, :] = np.nan  # speed 1, period 2: n_records records with a limit
+    full = bootstrap_cov(x, list("ABCD"), n_resamples=200, seed=1)
+    few = bootstrap_cov(y, list("ABCD"), n_resamples=200, seed=1)
+    assert n_records < MIN_RECORDS
+    assert few.too_few[1, 2] and few.too_few.sum() == 1
+    assert few.too_few_period.tolist() == [False, False, True]
+    assert np.all(np.isnan(few.cov_ci[1, 2])) and np.all(np.isnan(few.p_best[1, 2]))
+    assert few.ties(2, 1) == [] and few.ties(2) == [] and np.all(np.isnan(few.p_best_period[2]))
+    # the observed COV itself is still there (a point estimate), the other cells unchanged
+    np.testing.assert_array_equal(few.cov_ci[0], full.cov_ci[0])
+    np.testing.assert_array_equal(few.p_best[:, :2], full.p_best[:, :2])
+    assert few.ties(0) == full.ties(0) and few.ties(1, 0) == full.ties(1, 0)
+
+
+def test_min_records_is_where_intervals_start():
+    from railquake_cli.reduce.bootstrap import MIN_RECORDS
+
+    rng = np.random.default_rng(4)
+    x = rng.lognormal(0.0, 0.3, size=(MIN_RECORDS, 1, 1, 3))
+    b = bootstrap_cov(x, list("ABC"), n_resamples=200, seed=0)
+    assert not b.too_few.any() and np.all(np.isfinite(b.cov_ci))
+    assert b.ties(0) and np.isclose(np.nansum(b.p_best_period[0]), 1.0)

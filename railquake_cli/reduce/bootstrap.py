@@ -24,6 +24,12 @@ drawn records' limit-state values (censored and failed cases stay out, as in :mo
 * **Bands** (``band_p_best``): for each recommended band, the fraction of resamples in which its
   measure has the smallest mean over the band's periods of the mean COV over speeds.
 
+* **Too few records** (``too_few``, ``too_few_period``): with fewer than :data:`MIN_RECORDS`
+  records with a limit in a (speed, period) cell, its resamples are too few and too alike to say
+  anything (two records give only three distinct resamples, four give 35): the cell gets no
+  interval (NaN), no chance of ranking first (NaN) and no winner or tie (docs/reduce.md). A period
+  is too few for the ranking over speeds when any of its speeds is.
+
 Resamples are drawn by ``numpy.random.default_rng(seed)``: the same seed gives the same numbers.
 """
 
@@ -42,6 +48,9 @@ from scipy.stats import t as student_t
 DEFAULT_RESAMPLES = 2000
 DEFAULT_CONFIDENCE = 0.90
 DEFAULT_TIE_FRACTION = 0.05
+MIN_RECORDS = 5
+"""Fewest records with a limit for an interval, a chance of ranking first or a winner: n records
+give C(2n-1, n) distinct resamples (5 give 126, 4 only 35, 2 only 3)."""
 _CHUNK = 64  # resamples computed at once (memory: CHUNK × n_records × cells)
 
 
@@ -70,6 +79,12 @@ class CovBootstrap:
     """Index of the measure with the smallest observed COV per (speed, period)."""
     winner_period: NDArray[np.int64]
     """... per period, by mean COV over speeds."""
+    too_few: NDArray[np.bool_]
+    """(n_speeds, n_periods): fewer than ``min_records`` records with a limit there (no interval,
+    no chance of ranking first, no winner)."""
+    too_few_period: NDArray[np.bool_]
+    """(n_periods,): too few records at some speed of that period."""
+    min_records: int = MIN_RECORDS
 
     def ties(self, k: int, j: int | None = None) -> list[str]:
         """The measures not distinguishable from the best at period index k (over speeds, or
@@ -251,6 +266,21 @@ def bootstrap_cov(
     tied = has & (at_or_below / vd >= tie_fraction)
     has_p = np.isfinite(obs_mean)
     tied_p = has_p & (at_or_below_p / vp >= tie_fraction)
+    p_cell = p_best / vd
+    p_period = p_best_period / vp
+    # too few records with a limit: no interval, no chance of ranking first, no winner
+    n_cell = n_used.reshape(n_v, n_t, n_m).max(axis=2)  # records with a limit per (speed, period)
+    few = n_cell < MIN_RECORDS
+    few_p = few.any(axis=0)
+    if few.any():
+        ci = np.where((n_used.reshape(n_v, n_t, n_m) < MIN_RECORDS)[..., None], np.nan, ci)
+        p_cell = np.where(few[..., None], np.nan, p_cell)
+        tied = tied & ~few[..., None]
+        p_period = np.where(few_p[:, None], np.nan, p_period)
+        tied_p = tied_p & ~few_p[:, None]
+        for b_i, (ks, _) in enumerate(band_idx):
+            if few_p[ks].any():
+                band_hits[b_i], valid_band[b_i] = 0.0, 0.0
     return CovBootstrap(
         n_resamples=int(n_resamples),
         seed=int(seed),
@@ -259,15 +289,17 @@ def bootstrap_cov(
         tie_fraction=float(tie_fraction),
         measures=tuple(measures),
         cov_ci=ci,
-        p_best=p_best / vd,
+        p_best=p_cell,
         tied=tied,
-        p_best_period=p_best_period / vp,
+        p_best_period=p_period,
         tied_period=tied_p,
         band_p_best=tuple(
             float(h / v) if v > 0 else math.nan for h, v in zip(band_hits, valid_band, strict=True)
         ),
         winner=winner.astype(np.int64),
         winner_period=winner_p.astype(np.int64),
+        too_few=few,
+        too_few_period=few_p,
     )
 
 

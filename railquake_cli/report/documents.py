@@ -153,6 +153,11 @@ def rank_document(res: StudyResults, red: StudyReduction, max_bands: int) -> dic
                 _key(v): {_key(t): boot.ties(k, j) for k, t in enumerate(periods)}
                 for j, v in enumerate(speeds)
             },
+            "too_few": {_key(t): bool(boot.too_few_period[k]) for k, t in enumerate(periods)},
+            "too_few_by_speed": {
+                _key(v): {_key(t): bool(boot.too_few[j, k]) for k, t in enumerate(periods)}
+                for j, v in enumerate(speeds)
+            },
             "bootstrap": {
                 "n_resamples": boot.n_resamples,
                 "seed": boot.seed,
@@ -162,6 +167,7 @@ def rank_document(res: StudyResults, red: StudyReduction, max_bands: int) -> dic
                     "tied with the best when its COV is at or below the best's in at least "
                     f"{boot.tie_fraction:g} of the record resamples"
                 ),
+                "min_records": boot.min_records,
             },
         }
     if wc is not None:

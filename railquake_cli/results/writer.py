@@ -182,7 +182,7 @@ class ResultsWriter:
     ) -> ResultsWriter:
         import h5py
 
-        # no HDF5 file lock: rq run has its own lock file (study/lock.py), and HDF5's exclusive
+        # no HDF5 file lock: rq run has its own lock file (results/lock.py), and HDF5's exclusive
         # lock would fail whenever a reader happens to be opening the file (issue 11)
         f = h5py.File(path, "r+", libver="latest", locking=False)
         try:

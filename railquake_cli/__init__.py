@@ -1,8 +1,8 @@
 """railquake (`rq`): seismic track-surface response limits of high-speed railway bridges.
 
-Layers (one-way imports, DESIGN.md §5)::
+Layers (one-way imports, docs/architecture.md; tests/test_layers.py checks them)::
 
-    cli -> study -> reduce -> model -> measures -> records
+    cli -> report, bench -> study -> reduce -> results -> model, measures, records -> errors
 
 Inside the library everything is SI (m, s, kg, N, rad); g appears only at the input/output edges.
 """

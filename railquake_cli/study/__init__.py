@@ -1,17 +1,16 @@
-"""railquake_cli.study: study configs, the limit search, execution and the results file.
+"""railquake_cli.study: study configs, the limit search and execution (what ``rq run`` does).
 
-Modules (DESIGN.md §5; the only layer that touches results HDF5 files):
+It writes the results file through :mod:`railquake_cli.results` (the layer below it, the only
+one that touches HDF5). Modules:
 
-- :mod:`~railquake_cli.study.config`: the YAML schema, ``FILE:LINE`` validation, config hash
-  (docs/config.md);
+- :mod:`~railquake_cli.study.config`: the YAML schema, validation, config hash (docs/config.md);
+- :mod:`~railquake_cli.study.yamlmap`: the YAML line map and the ``FILE:LINE`` messages;
 - :mod:`~railquake_cli.study.search`: the per-case limit search (bisection / Illinois);
 - :mod:`~railquake_cli.study.engine`: one case's task and ``run_study`` (what ``rq run`` does);
 - :mod:`~railquake_cli.study.execution`: joblib/loky and Dask fan-out;
-- :mod:`~railquake_cli.results`: the results file's one writer and one reader
-  (docs/results-format.md);
-- :mod:`~railquake_cli.results.lock`, :mod:`~railquake_cli.study.progress`: the output lock,
-  progress counts and durations;
-- :mod:`~railquake_cli.study.bench`: timings for docs/performance.md.
+- :mod:`~railquake_cli.study.progress`: progress counts and durations;
+- :mod:`~railquake_cli.study.simulate`: one ``rq simulate`` run set up from a study or options;
+- :mod:`~railquake_cli.study.results`: re-exports :mod:`railquake_cli.results` for one release.
 
 Submodules are imported on use; importing this package imports nothing heavy.
 """

@@ -11,7 +11,7 @@ import json
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # the repository's benchmarks/
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # the repository's research/
 
 from railquake_cli.reduce.reproduction import (
     REALIZATIONS_STUDY,
@@ -33,7 +33,7 @@ def harmonic(root: Path, doc: Path) -> None:
     they do"), where its exports are committed: sensitivity/harmonic/ (the threshold spectra) and
     sensitivity/harmonic-resonant/T*/ (the sines at 1/T1), the latter set beside the grid's
     limits.csv; the resonant table in the document."""
-    from benchmarks.harmonic.threshold import compare_resonant, reduce, resonant_markdown
+    from research.harmonic.threshold import compare_resonant, reduce, resonant_markdown
 
     sens = root / "sensitivity"
     if (sens / "harmonic" / "cases.csv").is_file():
@@ -44,7 +44,7 @@ def harmonic(root: Path, doc: Path) -> None:
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        from benchmarks.harmonic.threshold import threshold_figure
+        from research.harmonic.threshold import threshold_figure
 
         fig = threshold_figure(spectra, 0.1)
         fig.savefig(root / "figures" / "harmonic-threshold.png", dpi=110)

@@ -1,4 +1,4 @@
-"""The harmonic-threshold study's records (benchmarks/harmonic/threshold.py): the acceleration
+"""The harmonic-threshold study's records (research/harmonic/threshold.py): the acceleration
 is the exact second derivative of the tapered sine displacement (so the ground starts and ends
 at rest and its displacement is the sine), the AT2 files read back through rq's PEER reader
 sample for sample, and the hand check's arithmetic."""
@@ -12,10 +12,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from benchmarks.harmonic import threshold as ht
 from railquake_cli import G_MPS2
 from railquake_cli.model.run import ground_velocity_displacement
 from railquake_cli.records import load_record
+from research.harmonic import threshold as ht
 
 
 @pytest.mark.parametrize("freq", [0.1, 0.5, 2.0, 8.0])

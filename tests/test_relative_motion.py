@@ -1,6 +1,6 @@
-"""benchmarks/relative_track_motion.py subtracts the record's own ground motion from a limit
-state's stored absolute track motion: the ground motion it subtracts is the engine's (the same
-exact integration of the record, linear between samples, zero after its last sample)."""
+"""research/reproduction/relative_track_motion.py subtracts the record's own ground motion from a
+limit state's stored absolute track motion: the ground motion it subtracts is the engine's (the
+same exact integration of the record, linear between samples, zero after its last sample)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 
 pytest.importorskip("railquake_cli.model.run")
 
-from benchmarks.relative_track_motion import ground_motion_at  # noqa: E402
+from research.reproduction.relative_track_motion import ground_motion_at  # noqa: E402
 
 
 def test_the_subtracted_ground_motion_is_the_engines():

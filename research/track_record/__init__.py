@@ -1,0 +1,1 @@
+"""The whole-record track record (issue 8): what it changes and that it round-trips."""

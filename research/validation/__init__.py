@@ -1,0 +1,1 @@
+"""Model-validation studies of docs/model-validation.md (validations 6 and 10)."""

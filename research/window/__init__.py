@@ -1,0 +1,1 @@
+"""The criterion-window study (run.sh, then reduce.py; docs/config.md)."""

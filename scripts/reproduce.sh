@@ -49,7 +49,7 @@ for T in $PERIODS; do
     echo "reproduce: $name already exported ($DOCS/cases/$name); FRESH=1 recomputes it" >&2
     continue
   fi
-  "$PY" scripts/reproduce.py slice configs/reference.yaml "$T" > "$OUT/$name.yaml"
+  "$PY" -m research.reproduction slice configs/reference.yaml "$T" > "$OUT/$name.yaml"
   run_export "$name" "$OUT/$name.yaml" "$DOCS/cases/$name"
 done
 # the sensitivity studies (docs/reproduction.md, "Sensitivity runs"): name:config; each is
@@ -75,5 +75,5 @@ for name in $SENSITIVITY; do
   fi
   run_export "$name" "$cfg" "$DOCS/sensitivity/$name"
 done
-"$PY" scripts/reproduce.py reduce "$DOCS"
+"$PY" -m research.reproduction reduce "$DOCS"
 echo "reproduce: done; reduced results in $DOCS/, figures in $DOCS/figures/" >&2

@@ -10,11 +10,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from railquake_cli.reduce.reproduction import (
-    _lognormal_cov,
+from research.reproduction.exports import read_slices
+from research.reproduction.sensitivity import (
     censored_lognormal,
     censoring_sensitivity,
-    read_slices,
+    lognormal_cov,
 )
 
 CASES = Path(__file__).resolve().parents[1] / "docs" / "reproduction" / "cases"
@@ -42,8 +42,8 @@ def test_it_recovers_sigma_from_a_censored_sample():
 def test_degenerate_inputs():
     assert censored_lognormal(np.array([0.3]), np.array([1.0])) is None
     assert censored_lognormal(np.array([0.3, -0.1]), np.array([])) is None
-    assert _lognormal_cov(0.0) == 0.0
-    assert _lognormal_cov(0.5) == pytest.approx(math.sqrt(math.exp(0.25) - 1))
+    assert lognormal_cov(0.0) == 0.0
+    assert lognormal_cov(0.5) == pytest.approx(math.sqrt(math.exp(0.25) - 1))
 
 
 @pytest.mark.skipif(not (CASES / "T1.9").is_dir(), reason="no committed T1.9 slice")

@@ -428,7 +428,7 @@ def test_an_exported_k2_study_reads_back_with_its_realizations(runner, tiny_k2, 
     """The reproduction's reader of `rq export --csv` folders (read_export) gives back every
     realization's state, limit and measures, and which one each case holds."""
     from railquake_cli.reduce.cov import within_record_cov
-    from railquake_cli.reduce.reproduction import read_export
+    from research.reproduction.exports import read_export
 
     _rq(runner, ["export", tiny_k2, "--csv", tmp_path])
     back, res = read_export(tmp_path), read_results(tiny_k2)
@@ -448,7 +448,8 @@ def test_an_exported_k2_study_reads_back_with_its_realizations(runner, tiny_k2, 
 def test_realization_noise_is_rq_ranks_within_and_between_record_cov(runner, tiny_k2, tmp_path):
     """The reproduction's K = 3 table (realization_noise) reports the same between- and
     within-record COVs as `rq rank --json` of the same file (mean over speeds)."""
-    from railquake_cli.reduce.reproduction import read_export, realization_noise
+    from research.reproduction.exports import read_export
+    from research.reproduction.sensitivity import realization_noise
 
     _rq(runner, ["export", tiny_k2, "--csv", tmp_path])
     rows = realization_noise(read_export(tmp_path), n_bootstrap=20)

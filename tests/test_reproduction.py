@@ -16,13 +16,11 @@ pytest.importorskip("railquake_cli.model.run")
 
 from studies import run_study_text  # noqa: E402
 
-from railquake_cli.reduce.reproduction import (  # noqa: E402
-    claims,
-    read_slices,
-    reduce_reproduction,
-    slice_study_text,
-)
 from railquake_cli.results import read_results  # noqa: E402
+from research.reproduction.claims import claims  # noqa: E402
+from research.reproduction.exports import read_slices  # noqa: E402
+from research.reproduction.paper import slice_study_text  # noqa: E402
+from research.reproduction.reduction import reduce_reproduction  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs" / "reproduction"
@@ -127,7 +125,7 @@ def _csv(path):
 def test_committed_reduction_matches_the_committed_slices(tmp_path):
     """docs/reproduction/*.csv and *.json are what reduce_reproduction computes from the
     committed slices docs/reproduction/cases/T*/ (make reproduce's reduction step)."""
-    from railquake_cli.reduce.reproduction import read_export, read_sensitivities
+    from research.reproduction.exports import read_export, read_sensitivities
 
     res = read_slices(DOCS / "cases")
     k3 = DOCS / "sensitivity" / "realizations"
@@ -153,16 +151,16 @@ def test_committed_reduction_matches_the_committed_slices(tmp_path):
 
 @pytest.mark.skipif(not (DOCS / "claims.json").is_file(), reason="no committed reproduction")
 def test_the_documents_claims_table_is_the_committed_claims():
-    from railquake_cli.reduce.reproduction import CLAIMS_BEGIN, CLAIMS_END, claims_markdown
+    from research.reproduction.document import CLAIMS_BEGIN, CLAIMS_END, claims_markdown
 
     text = (ROOT / "docs" / "reproduction.md").read_text(encoding="utf-8")
     table = text.split(CLAIMS_BEGIN, 1)[1].split(CLAIMS_END, 1)[0].strip()
     assert table == claims_markdown(json.loads((DOCS / "claims.json").read_text()))
-    from railquake_cli.reduce.reproduction import SUBSETS_BEGIN, SUBSETS_END, subsets_markdown
+    from research.reproduction.document import SUBSETS_BEGIN, SUBSETS_END, subsets_markdown
 
     table = text.split(SUBSETS_BEGIN, 1)[1].split(SUBSETS_END, 1)[0].strip()
     assert table == subsets_markdown(json.loads((DOCS / "subsets.json").read_text()))
-    from railquake_cli.reduce.reproduction import (
+    from research.reproduction.document import (
         SENSITIVITY_BEGIN,
         SENSITIVITY_END,
         sensitivity_markdown,
@@ -171,7 +169,7 @@ def test_the_documents_claims_table_is_the_committed_claims():
     table = text.split(SENSITIVITY_BEGIN, 1)[1].split(SENSITIVITY_END, 1)[0].strip()
     assert table == sensitivity_markdown(json.loads((DOCS / "sensitivity.json").read_text()))
     if (DOCS / "realizations.json").is_file():
-        from railquake_cli.reduce.reproduction import (
+        from research.reproduction.document import (
             REALIZATIONS_BEGIN,
             REALIZATIONS_END,
             realizations_markdown,
@@ -179,12 +177,12 @@ def test_the_documents_claims_table_is_the_committed_claims():
 
         table = text.split(REALIZATIONS_BEGIN, 1)[1].split(REALIZATIONS_END, 1)[0].strip()
         assert table == realizations_markdown(json.loads((DOCS / "realizations.json").read_text()))
-    from railquake_cli.reduce.reproduction import CENSORING_BEGIN, CENSORING_END, censoring_markdown
+    from research.reproduction.document import CENSORING_BEGIN, CENSORING_END, censoring_markdown
 
     table = text.split(CENSORING_BEGIN, 1)[1].split(CENSORING_END, 1)[0].strip()
     assert table == censoring_markdown(json.loads((DOCS / "censoring.json").read_text()))
     if (DOCS / "claims-nearfield.json").is_file():
-        from railquake_cli.reduce.reproduction import (
+        from research.reproduction.document import (
             SECOND_SAMPLE_BEGIN,
             SECOND_SAMPLE_END,
             second_sample_markdown,
@@ -204,7 +202,8 @@ def test_sensitivity_comparison_of_a_slice_with_itself_and_with_changed_limits()
 
     from scipy.stats import spearmanr
 
-    from railquake_cli.reduce.reproduction import read_export, sensitivity_comparison
+    from research.reproduction.exports import read_export
+    from research.reproduction.sensitivity import sensitivity_comparison
 
     ref = read_slices(DOCS / "cases")
     alt = read_export(DOCS / "cases" / "T0.3", "self")
@@ -234,7 +233,7 @@ def test_sensitivity_comparison_of_a_slice_with_itself_and_with_changed_limits()
     assert row2["mean_cov"] == pytest.approx(float(np.mean(b)), rel=1e-9)
 
     # the figure draws these mean COVs, the reference's in its own order
-    from railquake_cli.reduce.reproduction import sensitivity_figure
+    from research.reproduction.figures import sensitivity_figure
 
     fig = sensitivity_figure([row2])
     (ax,) = fig.axes
@@ -254,10 +253,8 @@ def test_second_sample_claims_of_the_grid_against_part_of_itself_and_a_noisier_c
     C2a's fraction of COVs above 0.25 up."""
     import dataclasses
 
-    from railquake_cli.reduce.reproduction import (
-        second_sample_claims,
-        second_sample_markdown,
-    )
+    from research.reproduction.claims import second_sample_claims
+    from research.reproduction.document import second_sample_markdown
 
     ref = read_slices(DOCS / "cases")
     j = [int(np.flatnonzero(ref.speeds_kmh == v)[0]) for v in (150.0, 350.0)]

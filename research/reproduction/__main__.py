@@ -1,0 +1,57 @@
+"""The command line of scripts/reproduce.sh (`make reproduce`): write a period slice of the
+reference study, or reduce the exported slices into docs/reproduction/ (and the generated tables
+of docs/reproduction.md). Run from the repository root:
+
+    python -m research.reproduction slice configs/reference.yaml 0.3 > out/reproduce/T0.3.yaml
+    python -m research.reproduction reduce docs/reproduction
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from research.reproduction.document import update_document
+from research.reproduction.exports import read_export, read_sensitivities, read_slices
+from research.reproduction.paper import REALIZATIONS_STUDY, slice_study_text
+from research.reproduction.reduction import reduce_harmonic, reduce_reproduction
+
+
+def main(argv: list[str]) -> int:
+    if len(argv) == 3 and argv[0] == "slice":
+        sys.stdout.write(slice_study_text(Path(argv[1]).read_text(), float(argv[2])))
+        return 0
+    if len(argv) == 2 and argv[0] == "reduce":
+        root = Path(argv[1])
+        res = read_slices(root / "cases")
+        k3 = root / "sensitivity" / REALIZATIONS_STUDY
+        done = reduce_reproduction(
+            res,
+            root,
+            sensitivities=read_sensitivities(root / "sensitivity"),
+            realizations=read_export(k3) if (k3 / "cases.csv").is_file() else None,
+        )
+        doc = root.parent / "reproduction.md"
+        if doc.is_file():
+            update_document(
+                doc,
+                done["claims"],
+                done["subsets"],
+                done["sensitivity"],
+                done["realizations"],
+                done["censoring"],
+                done["second_sample"],
+            )
+        reduce_harmonic(root, doc)
+        verdicts: dict[str, int] = {}
+        for c in done["claims"]:
+            verdicts[c["verdict"]] = verdicts.get(c["verdict"], 0) + 1
+        print(json.dumps({"periods_s": res.periods_s.tolist(), "verdicts": verdicts}))
+        return 0
+    print(__doc__, file=sys.stderr)
+    return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

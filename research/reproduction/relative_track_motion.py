@@ -63,8 +63,8 @@ def relative_peaks(path: str) -> dict[str, Any]:
     check = 0.0
     for i, meta in enumerate(res.records):
         # a bundled record by its name; a PEER file by the path the study read it from
-        path = getattr(meta, "path", None)
-        rec = load_record(path if path and Path(path).is_file() else f"{meta.source}/{meta.id}")
+        file = getattr(meta, "path", None)
+        rec = load_record(file if file and Path(file).is_file() else f"{meta.source}/{meta.id}")
         acc = np.asarray(rec.accel_g, dtype=float)
         pga = float(np.max(np.abs(acc)))
         for j in range(n_v):

@@ -18,6 +18,7 @@ import csv
 import json
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import scipy.stats
@@ -65,7 +66,7 @@ def main(results_dir: Path, out_dir: Path) -> None:
     ref, dflt = res["ref"], res["default"]
     ids, periods, measures = ref.record_ids, ref.periods_s, ref.measures
     rows = []
-    summary: dict[str, dict[str, object]] = {}
+    summary: dict[str, dict[str, Any]] = {}
     cpu_default = float(np.nansum(dflt.wall_s))
     for s, label in STUDIES:
         r = res[s]

@@ -1,4 +1,5 @@
-"""Reduce the limit-level time-step studies (research/timestep/step_limits/run.sh) to docs/step-limits/.
+"""Reduce the limit-level time-step studies (research/timestep/step_limits/run.sh) to
+docs/step-limits/.
 
 Six studies of the same 44 cases (22 far-field records × 300 km/h × T1 0.5, 1.3 s, 8 halvings)
 differ only in the solver: the step dt (2.5e-4 s, the reference; 4.55e-4; 5e-4, the default;

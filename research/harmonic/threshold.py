@@ -380,7 +380,7 @@ def threshold_figure(doc: dict[str, Any], period_s: float = 0.1) -> Any:
     axes[-1].legend(fontsize=8, loc="best")
     fig.suptitle(
         f"The train's threshold spectra: steady sines, T1 = {period_s:g} s bridge, 8-car CRH2\n"
-        "(benchmarks/harmonic/threshold.py; a flat line: derails at that value at any frequency)",
+        "(research/harmonic/threshold.py; a flat line: derails at that value at any frequency)",
         fontsize=10,
     )
     return fig

@@ -10,14 +10,14 @@ pytest.importorskip("railquake_cli.model.run")
 
 from studies import run_study_text  # noqa: E402
 
-from railquake_cli.results import read_results  # noqa: E402
-from railquake_cli.study.bench import (  # noqa: E402
+from railquake_cli.bench import (  # noqa: E402
     BENCH_STUDY,
     REFERENCE_PERIODS,
     REFERENCE_SPEEDS,
     throughput,
     writer_throughput,
 )
+from railquake_cli.results import read_results  # noqa: E402
 
 TINY = """\
 name: tiny-bench

@@ -90,6 +90,7 @@ def cli(ctx: click.Context, debug: bool) -> None:
 
 def _register_all() -> None:
     from railquake_cli.cli import (
+        bench_cmd,
         export_cmd,
         measures_cmd,
         records_cmd,
@@ -103,6 +104,7 @@ def _register_all() -> None:
         records_cmd,
         measures_cmd,
         simulate_cmd,
+        bench_cmd,
         run_cmd,
         results_cmd,
         export_cmd,

@@ -1,11 +1,10 @@
-"""``rq simulate`` (one train–bridge–earthquake run) and ``rq bench`` (the benchmarks)."""
+"""``rq simulate``: one train–bridge–earthquake run."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 import click
-import numpy as np
 
 from railquake_cli.cli.outpath import force_option, guard_outputs
 from railquake_cli.cli.output import info, json_option, print_json, print_table
@@ -147,79 +146,6 @@ def simulate(
         print_table(["quantity", "value"], rows, title="rq simulate")
 
 
-@click.group("bench", invoke_without_command=True)
-@click.option("--repeats", type=int, default=5, show_default=True, help="Timed repeats (median).")
-@json_option
-@click.pass_context
-def bench(ctx, repeats, as_json):
-    """The performance benchmark: the standard run (8-car CRH2, 300 km/h, T1 = 0.7 s,
-    RSN953_a at PGA 0.2 g, 20 s window, default dt) with the numba kernel (median of repeats after
-    a warm-up), beside the same run with fixed-point force iteration and with the numpy twin in
-    the same invocation, and the 15-measures benchmark beside eqsig's response spectrum.
-    `rq bench study` is the study-throughput benchmark.
-
-    \b
-    Example:
-      rq bench --json
-      rq bench study --json
-    """
-    if ctx.invoked_subcommand is not None:
-        return
-    if repeats < 1:
-        raise click.BadParameter("must be >= 1", param_hint="--repeats")
-    from railquake_cli.bench import run_all
-
-    out = run_all(repeats=repeats)
-    if as_json:
-        print_json(out)
-        return
-    rows = [(k, v) for k, v in out.items() if not isinstance(v, (dict, list))]
-    print_table(["benchmark", "value"], rows, title="rq bench")
-    m = out.get("machine", {})
-    info(f"machine: {m}")
-    _ = np
-
-
-@bench.command("study")
-@click.option(
-    "-j",
-    "--workers",
-    type=click.IntRange(1, 512),
-    default=2,
-    show_default=True,
-    help="Worker processes for the study.",
-)
-@click.option(
-    "--writer-cases",
-    type=click.IntRange(2, 3080),
-    default=600,
-    show_default=True,
-    help="Synthetic cases for the writer-throughput measurement.",
-)
-@json_option
-def bench_study_command(workers, writer_cases, as_json):
-    """The study-throughput benchmark: a fixed small study (4 bundled far-field records × 2
-    speeds × 2 periods, 8 halvings, whole-record criterion window and track records) end to end
-    through rq run's engine; cases per core-hour; the reference grid's estimated hours on this
-    machine (44 records × 7 speeds × 10 periods, scaled by simulated seconds); and the finished
-    cases per second the single results writer absorbs (synthetic instant cases).
-
-    \b
-    Example:
-      rq bench study --json
-    """
-    from railquake_cli.study.bench import bench_study, writer_throughput
-
-    out = bench_study(workers=workers)
-    out.update(writer_throughput(writer_cases))
-    if as_json:
-        print_json(out)
-        return
-    rows = [(k, v) for k, v in out.items() if not isinstance(v, (dict, list))]
-    print_table(["benchmark", "value"], rows, title="rq bench study")
-
-
 def register(group: click.Group) -> None:
-    """Add ``simulate`` and ``bench`` to the ``rq`` group."""
+    """Add ``simulate`` to the ``rq`` group."""
     group.add_command(simulate)
-    group.add_command(bench)

@@ -10,8 +10,9 @@ Modules (DESIGN.md §5; the only layer that touches results HDF5 files):
 - :mod:`~railquake_cli.results`: the results file's one writer and one reader
   (docs/results-format.md);
 - :mod:`~railquake_cli.results.lock`, :mod:`~railquake_cli.study.progress`: the output lock,
-  progress counts and durations;
-- :mod:`~railquake_cli.study.bench`: timings for docs/performance.md.
+  progress counts and durations.
+
+The study engine's benchmarks (``rq bench study``) are in :mod:`railquake_cli.bench.study`.
 
 Submodules are imported on use; importing this package imports nothing heavy.
 """

@@ -18,7 +18,8 @@ round-robin (so that all items see the same background load):
 
 ``ratio = eqsig_spectrum_ms / spectrum_ms`` (target ≥ 10) and ``measures_ms`` (target < 20 ms).
 
-Run: ``rq bench`` or ``python -m benchmarks.bench_measures [--repeats N]`` (one JSON document).
+Run: ``rq bench`` or ``python -m railquake_cli.bench measures [--repeats N]`` (one JSON
+document).
 eqsig (a test extra) is optional: without it the eqsig figures are ``None``.
 """
 
@@ -167,8 +168,9 @@ def bench_measures(repeats: int = 7, numpy_twin: bool = True) -> dict[str, Any]:
     }
 
 
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def main(argv: list[str] | None = None, prog: str | None = None) -> None:
+    """Print :func:`bench_measures` as one JSON document (``--repeats N``, ``--no-numpy-twin``)."""
+    parser = argparse.ArgumentParser(prog=prog, description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--no-numpy-twin", action="store_true")
     args = parser.parse_args(argv)

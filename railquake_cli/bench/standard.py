@@ -1,8 +1,15 @@
-"""Performance benchmarks behind ``rq bench`` (median of repeats; baselines measured in the same
-invocation, ratios reported). Figures go to docs/performance.md."""
+"""The standard-run benchmark behind ``rq bench``: the standard train–bridge run, numba vs twin.
+
+Median of repeats; the baselines (fixed-point force iteration, the numpy twin) are measured in
+the same invocation and ratios reported. :func:`run_all` is what ``rq bench`` prints: this and
+the measures benchmark (:mod:`railquake_cli.bench.measures`). Figures go to
+docs/performance.md.
+
+Run: ``rq bench`` or ``python -m railquake_cli.bench standard`` (one JSON document)."""
 
 from __future__ import annotations
 
+import json
 import os
 import platform
 import statistics
@@ -113,7 +120,7 @@ def machine() -> dict[str, Any]:
 def run_all(repeats: int = 5) -> dict[str, Any]:
     out: dict[str, Any] = {}
     out.update(bench_standard_run(repeats))
-    from railquake_cli.measures.bench import bench_measures
+    from railquake_cli.bench.measures import bench_measures
 
     m = bench_measures()
     out["measures_ms"] = m.get("measures_ms")
@@ -121,3 +128,13 @@ def run_all(repeats: int = 5) -> dict[str, Any]:
     out["measures"] = m
     out["machine"] = machine()
     return out
+
+
+def main(argv: list[str] | None = None, prog: str | None = None) -> None:
+    """Print :func:`bench_standard_run` and :func:`machine` as one JSON document (no options)."""
+    import argparse
+
+    argparse.ArgumentParser(prog=prog, description=__doc__.splitlines()[0]).parse_args(argv)
+    out = bench_standard_run()
+    out["machine"] = machine()
+    print(json.dumps(out, indent=2))

@@ -7,7 +7,7 @@ results-file write. :func:`methods` runs the same cases with bisection and with 
 ``steps``, so the same final bracket width) and reports evaluations per case and wall times.
 Both return plain dicts (JSON-ready); nothing is printed here::
 
-    python -c "import json; from railquake_cli.study.bench import overhead; \
+    python -c "import json; from railquake_cli.bench.study import overhead; \
                print(json.dumps(overhead('configs/example.yaml', 6), indent=2))"
 """
 

@@ -69,7 +69,7 @@ def layer_of(module: str) -> str | None:
     parts = module.split(".")
     if parts[0] != "railquake_cli":
         return None
-    return "" if len(parts) == 1 else parts[1]
+    return "" if len(parts) == 1 or parts[1] == "__init__" else parts[1]
 
 
 def layer_offences(module: str, imported: str) -> str | None:

@@ -101,7 +101,7 @@ def test_plot_and_rank_without_usable_cases(runner, tmp_path):
 def test_selection_chart_uses_the_studys_cloud_chart_bins(tmp_path):
     from test_reduce_factory import _writer
 
-    from railquake_cli.cli.results_cmd import selection_chart_data
+    from railquake_cli.cli.plot_cmd import selection_chart_data
     from railquake_cli.results import read_results
 
     yaml_text = (

@@ -50,7 +50,7 @@ def export_command(
     cases.csv (one row per case, one column per measure named with its unit, e.g. PA_g) and
     records.csv (the record metadata). Give exactly one of the two.
     """
-    from railquake_cli.cli.results_cmd import load_results
+    from railquake_cli.cli.options import load_results
     from railquake_cli.results import CASE_CENSORED, CASE_DONE, CASE_FAILED, export
 
     if (netcdf_out is None) == (csv_dir is None):

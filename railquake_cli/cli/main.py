@@ -92,12 +92,15 @@ def _register_all() -> None:
     from railquake_cli.cli import (
         bench_cmd,
         export_cmd,
+        limits_cmd,
         measures_cmd,
+        plot_cmd,
+        rank_cmd,
         records_cmd,
         report_cmd,
-        results_cmd,
         run_cmd,
         simulate_cmd,
+        track_cmd,
     )
 
     for module in (
@@ -106,7 +109,10 @@ def _register_all() -> None:
         simulate_cmd,
         bench_cmd,
         run_cmd,
-        results_cmd,
+        rank_cmd,
+        limits_cmd,
+        track_cmd,
+        plot_cmd,
         export_cmd,
         report_cmd,
     ):

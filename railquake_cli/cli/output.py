@@ -9,15 +9,14 @@ from __future__ import annotations
 import csv
 import io
 import json
-import math
 import sys
 from collections.abc import Callable, Sequence
 from typing import Any
 
 import click
-import numpy as np
 
-from railquake_cli.report.documents import jsonable as _jsonable
+from railquake_cli.report.documents import jsonable
+from railquake_cli.report.tables import Table, format_value
 
 json_option = click.option("--json", "as_json", is_flag=True, help="Print one JSON document.")
 csv_option = click.option("--csv", "as_csv", is_flag=True, help="Print the table as CSV.")
@@ -25,7 +24,7 @@ csv_option = click.option("--csv", "as_csv", is_flag=True, help="Print the table
 
 def print_json(data: Any) -> None:
     """Write ``data`` as one JSON document on stdout (NaN/inf become null)."""
-    click.echo(json.dumps(_jsonable(data), indent=2, allow_nan=False))
+    click.echo(json.dumps(jsonable(data), indent=2, allow_nan=False))
 
 
 def print_csv(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> None:
@@ -33,7 +32,7 @@ def print_csv(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> None:
     writer = csv.writer(buf, lineterminator="\n")
     writer.writerow(header)
     for row in rows:
-        writer.writerow([_jsonable(v) for v in row])
+        writer.writerow([jsonable(v) for v in row])
     click.echo(buf.getvalue(), nl=False)
 
 
@@ -58,12 +57,13 @@ def print_table(
     Console(soft_wrap=True, width=width).print(table)
 
 
-def format_value(v: Any) -> str:
-    if isinstance(v, (float, np.floating)):
-        if not math.isfinite(float(v)):
-            return "-"
-        return f"{float(v):.4g}"
-    return str(v)
+def print_text(blocks: Sequence[Table | str]) -> None:
+    """Tables (:class:`~railquake_cli.report.tables.Table`) and lines of text, in order."""
+    for block in blocks:
+        if isinstance(block, str):
+            click.echo(block)
+        else:
+            print_table(block.header, block.rows, title=block.title)
 
 
 def warn(message: str) -> None:

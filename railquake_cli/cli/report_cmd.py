@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import click
 
-from railquake_cli.cli.outpath import force_option, guard_output
-from railquake_cli.cli.output import info, json_option, print_json, warn
-from railquake_cli.cli.results_cmd import (
+from railquake_cli.cli.options import (
     bootstrap_option,
     load_results,
     max_bands_option,
     seed_option,
 )
+from railquake_cli.cli.outpath import force_option, guard_output
+from railquake_cli.cli.output import info, json_option, print_json, warn
 
 REPORT_EXAMPLE = (
     "\b\nExample:\n  rq report out/example.h5 -o out/example-report.html\n"

@@ -33,6 +33,11 @@ from railquake_cli.records.selection import (
     select_cloud,
     write_selection,
 )
+from railquake_cli.records.series import (
+    read_time_accel_csv,
+    read_track_record,
+    read_velocity_displacement,
+)
 from railquake_cli.records.sources import RecordSource, load_record, open_source
 from railquake_cli.records.types import DISTANCE_FIELDS, Record, RecordMeta
 
@@ -61,6 +66,9 @@ __all__ = [
     "read_catalogue",
     "read_peer_series",
     "read_selection",
+    "read_time_accel_csv",
+    "read_track_record",
+    "read_velocity_displacement",
     "rsn_from_name",
     "select_cloud",
     "write_at2",

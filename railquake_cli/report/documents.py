@@ -5,7 +5,8 @@
 selection chart of ``rq plot`` (:func:`selection_chart_data`). They read the results file (through
 :mod:`railquake_cli.results`) and reduce its arrays (:mod:`railquake_cli.reduce`); the CLI
 (:mod:`railquake_cli.cli`) prints them, ``rq report`` (:mod:`railquake_cli.report.build`) shows the
-same numbers. Errors are railquake errors (InputError: exit 2 at the CLI); nothing here prints.
+same numbers; :mod:`railquake_cli.report.tables` builds the text tables of the same commands.
+Errors are railquake errors (InputError: exit 2 at the CLI); nothing here prints.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from railquake_cli.results import (
     CASE_PENDING,
     CASE_UNSAFE_AT_ZERO,
 )
+from railquake_cli.study.stored import stored_study
 
 if TYPE_CHECKING:
     from railquake_cli.reduce import Band, LimitsAtPeriod, StudyReduction
@@ -93,28 +95,10 @@ def _band_dict(band: Band) -> dict[str, Any]:
     }
 
 
-def stored_study(res: StudyResults) -> Any | None:
-    """The validated study stored in the results file (``study.config.Study``), or None.
-
-    Record sources are not opened (only the configuration is needed). Raises ConfigError (exit 2)
-    naming the results file when the stored text no longer validates.
-    """
-    if not res.study_yaml.strip():
-        return None
-    from railquake_cli.study.config import parse_study
-
-    return parse_study(
-        res.study_yaml,
-        file=f"{res.path}[study_yaml]",
-        base_dir=res.path.parent,
-        resolve_records=False,
-    )
-
-
 # --- rq rank -------------------------------------------------------------------------------
 
 
-def _within_record_cov(res: StudyResults, speeds: Any) -> Any:
+def within_record_cov_at(res: StudyResults, speeds: Any) -> Any:
     """(n_v, n_T, n_meas) mean within-record COV over the realizations at ``speeds`` (the
     selected studied speeds), or None for a study without realizations."""
     if res.realizations <= 1 or res.realization_measures is None or res.realization_state is None:
@@ -132,7 +116,7 @@ def rank_document(res: StudyResults, red: StudyReduction, max_bands: int) -> dic
     speeds, periods, measures = cov.speeds_kmh, cov.periods_s, cov.measures
     counts = cov.counts
     boot = red.bootstrap
-    wc = _within_record_cov(res, speeds)
+    wc = within_record_cov_at(res, speeds)
     extra: dict[str, Any] = {}
     if boot is not None:
         extra = {
@@ -216,7 +200,7 @@ def rank_document(res: StudyResults, red: StudyReduction, max_bands: int) -> dic
 # --- rq limits -----------------------------------------------------------------------------
 
 
-def _measure_at(red: StudyReduction, period_s: float, measure: str | None) -> tuple[str, str]:
+def measure_at_period(red: StudyReduction, period_s: float, measure: str | None) -> tuple[str, str]:
     """The measure to use at ``period_s`` and where it comes from."""
     from railquake_cli.reduce import band_for_period
     from railquake_cli.reduce.limits import locate_period, measure_index
@@ -228,7 +212,9 @@ def _measure_at(red: StudyReduction, period_s: float, measure: str | None) -> tu
     return band.measure, f"band {band.from_s:g}-{band.to_s:g} s"
 
 
-def _interp_note(at: LimitsAtPeriod, periods: Any) -> str | None:
+def interpolation_note(at: LimitsAtPeriod, periods: Any) -> str | None:
+    """Between which studied ``periods`` the limits ``at`` are interpolated, in words (None at
+    a studied period)."""
     if not at.point.interpolated:
         return None
     return (
@@ -244,7 +230,7 @@ def limits_selection(
     period, the SpeedLimit of every studied speed or of ``speed_kmh``)."""
     from railquake_cli.reduce import limits_at_period
 
-    name, origin = _measure_at(red, period_s, measure)
+    name, origin = measure_at_period(red, period_s, measure)
     at = limits_at_period(red.limits, period_s, name)
     if speed_kmh is None:
         picked = [at.at_speed(float(v)) for v in at.speeds_kmh]

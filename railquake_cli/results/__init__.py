@@ -7,6 +7,8 @@
 - :mod:`~railquake_cli.results.export`: xarray / netCDF / CSV (``rq export``; xarray imported lazily)
 - :mod:`~railquake_cli.results.lock`: the output lock (one ``rq run`` per file)
 - :mod:`~railquake_cli.results.runfile`: the file of one ``rq simulate`` run
+- :mod:`~railquake_cli.results.track`: one case's limit-state track record as PEER files
+  (``rq track``)
 
 Only this package touches HDF5 and netCDF files (DESIGN.md §5). It imports the records layer
 (the record metadata it stores) and nothing above it.

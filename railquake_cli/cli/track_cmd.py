@@ -1,0 +1,118 @@
+"""``rq track``: one case's limit-state track-surface record out of a results file, as PEER
+AT2 (and VT2, DT2) files (:mod:`railquake_cli.results.track`)."""
+
+from __future__ import annotations
+
+import click
+
+from railquake_cli.cli.options import load_results
+from railquake_cli.cli.outpath import force_option, guard_outputs
+from railquake_cli.cli.output import info, json_option, print_json
+from railquake_cli.results.track import export_track_record
+
+TRACK_EXAMPLE = "\b\nExample:\n  rq track results.h5 --record RSN953_a --speed 300 --period 0.7 -o track.AT2 --velocity track.VT2 --displacement track.DT2\n  rq check track.AT2 --velocity track.VT2 --displacement track.DT2 --period 0.7 --speed 300 --results results.h5"
+
+
+@click.command("track", epilog=TRACK_EXAMPLE)
+@click.argument("results", metavar="RESULTS")
+@click.option("--record", "record_id", required=True, metavar="ID", help="Record ID of the case.")
+@click.option(
+    "--speed", "speed_kmh", type=float, required=True, metavar="V", help="Studied speed [km/h]."
+)
+@click.option(
+    "--period", "period_s", type=float, required=True, metavar="T", help="Studied period T1 [s]."
+)
+@click.option(
+    "-o",
+    "--output",
+    "output",
+    required=True,
+    metavar="FILE.AT2",
+    help="The AT2 file to write (in g).",
+)
+@click.option(
+    "--velocity",
+    "velocity_out",
+    default=None,
+    metavar="FILE.VT2",
+    help="Also write the absolute velocity (PEER VT2, cm/s).",
+)
+@click.option(
+    "--displacement",
+    "displacement_out",
+    default=None,
+    metavar="FILE.DT2",
+    help="Also write the absolute displacement (PEER DT2, cm).",
+)
+@force_option
+@json_option
+def track_command(
+    results: str,
+    record_id: str,
+    speed_kmh: float,
+    period_s: float,
+    output: str,
+    velocity_out: str | None,
+    displacement_out: str | None,
+    force: bool,
+    as_json: bool,
+) -> None:
+    """Export one case's limit-state track-surface lateral motion as PEER AT2 (and VT2, DT2).
+
+    The absolute lateral motion of the track surface at the observation point at the case's
+    limit amplitude (the largest found safe), over the whole ground motion from its first sample
+    plus the free-vibration tail, as the study measured it (conditioned). The acceleration goes
+    to the AT2 file in g; --velocity and --displacement write the velocity (cm/s) and
+    displacement (cm), which are the ground's own plus the bridge's relative response. `rq
+    check` on the three files reproduces the case's stored measures; on the AT2 alone PV and PD
+    come from integrating it from rest and agree closely but not exactly.
+    """
+    guard_outputs(
+        (("-o", output), ("--velocity", velocity_out), ("--displacement", displacement_out)),
+        force=force,
+    )
+    res = load_results(results)
+    out = export_track_record(
+        res, record_id, speed_kmh, period_s, output, velocity_out, displacement_out
+    )
+    _, j, k = out.index
+    if as_json:
+        print_json(
+            {
+                "path": str(out.path),
+                "files": out.files,
+                "record": record_id,
+                "speed_kmh": float(res.speeds_kmh[j]),
+                "period_s": float(res.periods_s[k]),
+                "npts": out.npts,
+                "dt_s": out.dt_s,
+                "limit_pga_g": out.limit_pga_g,
+                "max_qp_at_limit": out.max_qp_at_limit,
+                "measures": out.measures,
+                "units": {m: res.units.get(m, "") for m in res.measures},
+            }
+        )
+        return
+    info(
+        f"wrote {out.path}: {out.npts} samples at dt = {out.dt_s:g} s, peak "
+        f"{out.peak_g:.4g} g (limit PGA {out.limit_pga_g:.4g} g, "
+        f"max Q/P {out.max_qp_at_limit:.3f})"
+    )
+    written = out.files
+    for kind in ("velocity", "displacement"):
+        if kind in written:
+            info(f"wrote {written[kind]}: the track {kind}")
+    vd = (
+        f" --velocity {written['velocity']} --displacement {written['displacement']}"
+        if "velocity" in written and "displacement" in written
+        else ""
+    )
+    info(
+        f"check it with: rq check {out.path}{vd} --period {period_s:g} --speed {speed_kmh:g} "
+        f"--results {res.path}"
+    )
+
+
+def register(group: click.Group) -> None:
+    """Add ``track`` to the ``rq`` group."""
+    group.add_command(track_command)

@@ -1,0 +1,133 @@
+"""Track-surface records a designer hands to ``rq check``: an AT2 or a two-column CSV
+acceleration, and the matching PEER velocity (VT2) and displacement (DT2) files.
+
+Unlike the rest of this layer, these return SI units, as ``rq check`` measures them:
+acceleration [m/s²], velocity [m/s], displacement [m]. RecordError (exit 2 at the CLI) names the
+file and line of what does not parse; InputError a missing or contradictory unit.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from railquake_cli.errors import InputError, RecordError
+
+if TYPE_CHECKING:
+    from railquake_cli.records.at2 import SeriesKind
+
+
+def read_time_accel_csv(path: Path, units: str) -> tuple[Any, float]:
+    """A two-column CSV (time [s], acceleration) -> (accel [m/s²], dt [s]).
+
+    A first line that is not numeric is a header; ``#`` starts a comment. The time step must be
+    uniform (within 1e-6 relative); RecordError names the file and line otherwise.
+    """
+    import numpy as np
+
+    from railquake_cli import G_MPS2
+
+    times: list[float] = []
+    values: list[float] = []
+    first = True
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise RecordError(f"{path}: cannot be read ({exc})") from None
+    for n, raw in enumerate(lines, start=1):
+        line = raw.split("#", 1)[0].strip()
+        if not line:
+            continue
+        parts = [p.strip() for p in line.replace(";", ",").split(",")]
+        if len(parts) == 1:
+            parts = line.split()
+        header_allowed, first = first, False
+        try:
+            t, a = (float(parts[0]), float(parts[1])) if len(parts) >= 2 else (None, None)
+        except ValueError:
+            if header_allowed:  # the first line may name the columns
+                continue
+            raise RecordError(
+                f"{path}:{n}: {raw.strip()!r} is not two numbers; expected 'time, acceleration'"
+            ) from None
+        if t is None or a is None or len(parts) != 2:
+            raise RecordError(
+                f"{path}:{n}: expected two columns 'time [s], acceleration'; got {raw.strip()!r}"
+            )
+        if not (math.isfinite(t) and math.isfinite(a)):
+            raise RecordError(f"{path}:{n}: non-finite value in {raw.strip()!r}")
+        times.append(t)
+        values.append(a)
+    if len(times) < 2:
+        raise RecordError(f"{path}: fewer than two samples; expected 'time, acceleration' rows")
+    t_arr = np.asarray(times)
+    steps = np.diff(t_arr)
+    dt = float(steps.mean())
+    if dt <= 0 or np.max(np.abs(steps - dt)) > 1e-6 * dt:
+        bad = int(np.argmax(np.abs(steps - dt))) + 2
+        raise RecordError(
+            f"{path}: the time column is not uniformly spaced (sample {bad}); expected a constant "
+            "time step"
+        )
+    accel = np.asarray(values, dtype=np.float64)
+    if units == "g":
+        accel = accel * G_MPS2
+    return accel, dt
+
+
+def read_track_record(path_text: str, units: str | None) -> tuple[Any, float, str, str]:
+    """(accel [m/s²], dt [s], description, AT2 title or "") of an AT2 or CSV record."""
+    from railquake_cli import G_MPS2
+    from railquake_cli.records.at2 import read_at2
+
+    path = Path(path_text)
+    if not path.is_file():
+        raise RecordError(f"{path}: no such file")
+    if path.suffix.lower() == ".csv":
+        if units is None:
+            raise InputError(
+                f"{path}: a CSV record needs --units g or --units m/s2 for its acceleration column"
+            )
+        accel, dt = read_time_accel_csv(path, units)
+        return accel, dt, f"{path} (CSV, {units})", ""
+    if units not in (None, "g"):
+        raise InputError(f"{path}: AT2 files are in g; --units {units} applies to CSV records only")
+    rec = read_at2(path)
+    if rec.npts < 2:
+        raise RecordError(f"{path}: line 4: NPTS = {rec.npts}; expected at least 2 samples")
+    return rec.accel_g * G_MPS2, float(rec.meta.dt_s), f"{path} (AT2, g)", rec.meta.title or ""
+
+
+def read_velocity_displacement(
+    velocity_path: str | None, displacement_path: str | None, npts: int, dt_s: float
+) -> tuple[Any | None, Any | None]:
+    """(velocity [m/s], displacement [m]) from PEER VT2 (cm/s) and DT2 (cm) files matching the
+    acceleration record's samples, or (None, None) when neither is given."""
+    import numpy as np
+
+    from railquake_cli.records.at2 import read_peer_series
+
+    if velocity_path is None and displacement_path is None:
+        return None, None
+    if velocity_path is None or displacement_path is None:
+        raise InputError(
+            "--velocity and --displacement go together: give both files (VT2 and DT2) or neither"
+        )
+    out = []
+    pairs: tuple[tuple[str, SeriesKind], ...] = (
+        (velocity_path, "velocity"),
+        (displacement_path, "displacement"),
+    )
+    for path_text, kind in pairs:
+        path = Path(path_text)
+        if not path.is_file():
+            raise RecordError(f"{path}: no such file")
+        values, dt, _title = read_peer_series(path, kind)
+        if values.size != npts or abs(dt - dt_s) > 1e-9 * dt_s:
+            raise RecordError(
+                f"{path}: {values.size} samples at DT = {dt:g} s; expected the acceleration "
+                f"record's {npts} samples at DT = {dt_s:g} s"
+            )
+        out.append(np.asarray(values, dtype=np.float64) / 100.0)  # cm -> m
+    return out[0], out[1]

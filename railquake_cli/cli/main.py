@@ -90,21 +90,29 @@ def cli(ctx: click.Context, debug: bool) -> None:
 
 def _register_all() -> None:
     from railquake_cli.cli import (
+        bench_cmd,
         export_cmd,
+        limits_cmd,
         measures_cmd,
+        plot_cmd,
+        rank_cmd,
         records_cmd,
         report_cmd,
-        results_cmd,
         run_cmd,
         simulate_cmd,
+        track_cmd,
     )
 
     for module in (
         records_cmd,
         measures_cmd,
         simulate_cmd,
+        bench_cmd,
         run_cmd,
-        results_cmd,
+        rank_cmd,
+        limits_cmd,
+        track_cmd,
+        plot_cmd,
         export_cmd,
         report_cmd,
     ):

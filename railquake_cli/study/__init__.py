@@ -8,9 +8,13 @@ one that touches HDF5). Modules:
 - :mod:`~railquake_cli.study.search`: the per-case limit search (bisection / Illinois);
 - :mod:`~railquake_cli.study.engine`: one case's task and ``run_study`` (what ``rq run`` does);
 - :mod:`~railquake_cli.study.execution`: joblib/loky and Dask fan-out;
+- :mod:`~railquake_cli.study.stored`: a stored study read back from its results file (its
+  configuration, measure options, track-record conditioning);
 - :mod:`~railquake_cli.study.progress`: progress counts and durations;
 - :mod:`~railquake_cli.study.simulate`: one ``rq simulate`` run set up from a study or options;
 - :mod:`~railquake_cli.study.results`: re-exports :mod:`railquake_cli.results` for one release.
+
+The study engine's benchmarks (``rq bench study``) are in :mod:`railquake_cli.bench.study`.
 
 Submodules are imported on use; importing this package imports nothing heavy.
 """

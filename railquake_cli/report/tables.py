@@ -132,7 +132,8 @@ def rank_text(res: StudyResults, red: StudyReduction, max_bands: int) -> list[Ta
             cells: list[Any] = [m]
             for k in range(len(periods)):
                 text = format_value(cov.cov[j, k, i])
-                if boot is not None and math.isfinite(cov.cov[j, k, i]):
+                few = boot is not None and bool(boot.too_few[j, k])
+                if boot is not None and math.isfinite(cov.cov[j, k, i]) and not few:
                     lo, hi = boot.cov_ci[j, k, i]
                     text += f" ({format_value(lo)}-{format_value(hi)})"
                 best = int(red.ranks[j, k].argmin()) == i and math.isfinite(cov.cov[j, k, i])
@@ -152,6 +153,8 @@ def rank_text(res: StudyResults, red: StudyReduction, max_bands: int) -> list[Ta
         out.append(
             Table(header, rows, title=f"COV over records at {v:g} km/h (bold: smallest{ci_note})")
         )
+        if boot is not None and boot.too_few[j].any():
+            out.append(_too_few_line(f"At {v:g} km/h", periods, boot.too_few[j], counts.n_used[j]))
 
     rows = []
     for pos in range(len(measures)):
@@ -196,7 +199,12 @@ def rank_text(res: StudyResults, red: StudyReduction, max_bands: int) -> list[Ta
         verdicts = []
         for k, t in enumerate(periods):
             tie = boot.ties(k)
-            if not tie:
+            if boot.too_few_period[k]:
+                n_min = int(counts.n_used[:, k].min())
+                verdicts.append(
+                    f"{t:g} s too few records (n = {n_min}, at least {boot.min_records})"
+                )
+            elif not tie:
                 verdicts.append(f"{t:g} s -")
             elif len(tie) == 1:
                 verdicts.append(
@@ -241,10 +249,26 @@ def rank_text(res: StudyResults, red: StudyReduction, max_bands: int) -> list[Ta
         )
     )
     per_best = ", ".join(
-        f"{t:g} s {b or '-'}" for t, b in zip(periods, bands.per_period_best, strict=True)
+        f"{t:g} s {b or '-'}"
+        + (" (too few records)" if boot is not None and boot.too_few_period[k] and b else "")
+        for k, (t, b) in enumerate(zip(periods, bands.per_period_best, strict=True))
     )
     out.append(f"Per-period best: {per_best}")
     return out
+
+
+def _too_few_line(where: str, periods: Any, few: Any, n_used: Any) -> str:
+    """The plain sentence for the cells with too few records (reduce.bootstrap.MIN_RECORDS)."""
+    from railquake_cli.reduce.bootstrap import MIN_RECORDS
+
+    cells = ", ".join(
+        f"{t:g} s (n = {int(n)})" for t, f, n in zip(periods, few, n_used, strict=True) if f
+    )
+    return (
+        f"{where}: too few records with a limit for an interval or a winner at {cells}: "
+        f"at least {MIN_RECORDS} are needed (docs/reduce.md); the COV shown there is a point "
+        "estimate"
+    )
 
 
 # --- rq limits -----------------------------------------------------------------------------

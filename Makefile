@@ -25,8 +25,8 @@ demo: $(STAMP)
 	bash scripts/demo.sh
 
 lint: $(STAMP_TEST)
-	$(BIN)/ruff check railquake_cli tests research benchmarks
-	$(BIN)/ruff format --check railquake_cli tests research benchmarks
+	$(BIN)/ruff check railquake_cli tests research
+	$(BIN)/ruff format --check railquake_cli tests research
 	$(BIN)/mypy
 
 test: $(STAMP_TEST)

@@ -1,1 +1,0 @@
-"""Benchmarks (run from the repository root: ``python -m benchmarks.<name>``)."""

@@ -11,7 +11,9 @@ from __future__ import annotations
 
 import fcntl
 import os
+import re
 import socket
+import stat
 from pathlib import Path
 from types import TracebackType
 
@@ -41,12 +43,27 @@ class OutputLock:
     def acquire(self) -> OutputLock:
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+            # a symlink is not followed (it could point at anything); a file of that name that
+            # is not an rq lock is never truncated (below)
+            fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o644)
         except OSError as exc:
             raise InputError(
                 f"{self.results_path}: cannot write there (lock file {self.path}: "
                 f"{exc.strerror or exc}); write elsewhere with -o"
             ) from None
+        try:
+            foreign = not stat.S_ISREG(os.fstat(fd).st_mode) or not _is_lock_text(
+                os.pread(fd, 4096, 0)
+            )
+        except OSError:
+            foreign = True
+        if foreign:
+            os.close(fd)
+            raise InputError(
+                f"{self.path}: a file of that name exists and is not an rq lock file (it would be "
+                f"overwritten as the lock of {self.results_path}); move it away or write "
+                "elsewhere with -o"
+            )
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
@@ -81,6 +98,15 @@ class OutputLock:
         tb: TracebackType | None,
     ) -> None:
         self.release()
+
+
+_LOCK_TEXT = re.compile(rb"\Apid \d+ on [^\n]*\n?\Z")
+
+
+def _is_lock_text(content: bytes) -> bool:
+    """Whether ``content`` is what an rq lock file holds: nothing (just created, or a run killed
+    before it wrote) or ``pid N on HOST``."""
+    return content == b"" or _LOCK_TEXT.match(content) is not None
 
 
 def is_locked(results_path: Path | str) -> bool:

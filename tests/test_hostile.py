@@ -410,6 +410,11 @@ BAD_STUDIES = {
         "true/false",
         9,
     ),
+    case("seed-negative", "config", "`track: {seed: -1}` (numpy seeds are >= 0)", "exit 2"): (
+        _study(train="train: {cars: 1}\ntrack: {seed: -1}"),
+        "track.seed",
+        8,
+    ),
 }
 
 

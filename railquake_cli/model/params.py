@@ -221,8 +221,10 @@ class TrackParams:
             )
         if not isinstance(self.n_frequencies, int) or self.n_frequencies < 10:
             raise ParameterError(f"track.n_frequencies = {self.n_frequencies!r}: integer >= 10")
-        if not isinstance(self.seed, int):
-            raise ParameterError(f"track.seed = {self.seed!r}: must be an integer")
+        if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
+            raise ParameterError(
+                f"track.seed = {self.seed!r}: must be a whole number >= 0 (numpy's seeds)"
+            )
 
     def with_overrides(self, values: Mapping[str, Any]) -> TrackParams:
         return _overrides(self, values, "track")

@@ -493,6 +493,21 @@ def test_a_symlink_does_not_bypass_the_lock(runner, small, tmp_path):
     assert alias.is_symlink() and live.read_bytes() == small.read_bytes()
 
 
+case("run-log-is-study", "options", "`rq run S.yaml --log S.yaml` (or the results file)", "exit 2")
+
+
+def test_the_log_is_never_an_input_or_the_output(runner, tmp_path):
+    study = tmp_path / "s.yaml"
+    study.write_text(STUDY, encoding="utf-8")
+    out = tmp_path / "s.h5"
+    one_line_error(invoke(runner, ["run", study, "-o", out, "--log", study], 2), "the study file")
+    alias = tmp_path / "again.yaml"
+    os.link(study, alias)  # the same file by another name
+    one_line_error(invoke(runner, ["run", study, "-o", out, "--log", alias], 2), "the study file")
+    one_line_error(invoke(runner, ["run", study, "-o", out, "--log", out], 2), "results file")
+    assert study.read_text(encoding="utf-8") == STUDY and not out.exists()
+
+
 case(
     "run-o-foreign-lock",
     "options",

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import datetime as _dt
+import os
 import shlex
 import signal
 import sys
@@ -159,6 +160,29 @@ Example:
 """
 
 
+def _check_log_is_not_an_input(log: Path, study: Path, out: Path) -> None:
+    """InputError when --log names the study file, the results file or its lock (the same file
+    by any name: a symlink or hard link too): appending a log to them would damage them."""
+    from railquake_cli.results.lock import lock_path
+
+    for what, other in (
+        ("the study file", study),
+        ("the results file", out),
+        ("the results file's lock", lock_path(out)),
+    ):
+        same = log.resolve() == other.resolve()
+        if not same and log.exists() and other.exists():
+            try:
+                same = os.path.samefile(log, other)
+            except OSError:
+                same = False
+        if same:
+            raise InputError(
+                f"--log {log}: is {what} ({other}); expected a log file of its own, "
+                "e.g. --log study.log"
+            )
+
+
 @click.command("run", epilog=_RUN_EPILOG)
 @click.argument("study_file", metavar="STUDY.yaml", type=click.Path(dir_okay=False))
 @click.option(
@@ -261,6 +285,7 @@ def run_command(
     mode = "quiet" if quiet else ("rich" if sys.stderr.isatty() else "plain")
     log = None
     if log_file:
+        _check_log_is_not_an_input(Path(log_file), Path(study_file), out_path)
         try:
             log = open(log_file, "a", encoding="utf-8")  # noqa: SIM115
         except OSError as exc:

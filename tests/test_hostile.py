@@ -493,6 +493,38 @@ def test_a_symlink_does_not_bypass_the_lock(runner, small, tmp_path):
     assert alias.is_symlink() and live.read_bytes() == small.read_bytes()
 
 
+case(
+    "resume-newer-format",
+    "results file",
+    "`rq run` resuming a file of a newer (or older, or text) format version",
+    "exit 2, the file untouched",
+)
+
+
+def test_a_file_of_another_format_version_is_never_written_into(runner, tmp_path):
+    from railquake_cli.errors import ResultsError
+    from railquake_cli.results import FORMAT_VERSION
+
+    study = tmp_path / "s.yaml"
+    study.write_text(STUDY, encoding="utf-8")
+    out = tmp_path / "s.h5"
+    w = _create(out)
+    w.write_case(0, 0, 0, _case(1))
+    w.close()
+    for version, needle in (
+        (FORMAT_VERSION + 1, "a newer rq: upgrade rq"),
+        (FORMAT_VERSION - 1, "--fresh"),
+        ("two", "not a version number"),
+    ):
+        with h5py.File(out, "r+", libver="latest", locking=False) as f:
+            f.attrs["format_version"] = version
+        before = out.read_bytes()
+        one_line_error(invoke(runner, ["run", study, "-o", out], 2), str(out), needle)
+        with pytest.raises(ResultsError, match="format"):
+            ResultsWriter.resume(out)
+        assert out.read_bytes() == before
+
+
 case("run-log-is-study", "options", "`rq run S.yaml --log S.yaml` (or the results file)", "exit 2")
 
 

@@ -17,6 +17,7 @@ Only this package touches HDF5 and netCDF files (DESIGN.md §5). It imports the 
 from railquake_cli.results.reader import (
     StudyResults,
     check_not_truncated,
+    check_writable,
     is_results_file,
     open_h5_read,
     read_header,
@@ -56,6 +57,7 @@ __all__ = [
     "Session",
     "StudyResults",
     "check_not_truncated",
+    "check_writable",
     "is_results_file",
     "open_h5_read",
     "read_header",

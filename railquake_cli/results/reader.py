@@ -492,9 +492,39 @@ def read_header(path: Path | str) -> dict[str, Any]:
                 f"{path}: not a railquake results file (attribute format = {fmt!r}, expected "
                 f"{FORMAT_NAME!r})"
             )
+        raw = f.attrs.get("format_version", -1)
+        try:
+            version = int(raw)
+        except (TypeError, ValueError):
+            raise ResultsError(
+                f"{path}: its format_version attribute is {decode_text(raw)!r}, not a version "
+                "number: the file is damaged; rerun the study with `rq run --fresh`"
+            ) from None
         return {
             "name": decode_text(f.attrs.get("name", "")),
             "config_sha256": decode_text(f.attrs.get("config_sha256", "")),
             "config_canonical": decode_text(f.attrs.get("config_canonical", "")),
-            "format_version": int(f.attrs.get("format_version", -1)),
+            "format_version": version,
+            "rq_version": decode_text(f.attrs.get("rq_version", "")),
         }
+
+
+def check_writable(path: Path | str, header: dict[str, Any]) -> None:
+    """ResultsError unless this rq may continue writing the file of ``header``
+    (:func:`read_header`): its format version must be the one this rq writes; a newer rq's file
+    is never written into (it would mix two layouts)."""
+    version = header["format_version"]
+    if version == FORMAT_VERSION:
+        return
+    if version > FORMAT_VERSION:
+        by = f"rq {header.get('rq_version') or 'unknown'}"
+        hint = f"written by {by}, a newer rq: upgrade rq to continue it"
+    else:
+        hint = (
+            "an older rq's file: start over with `rq run --fresh` (the old file is kept as a "
+            "backup)"
+        )
+    raise ResultsError(
+        f"{path}: results format version {version}, this rq writes version {FORMAT_VERSION} "
+        f"({hint})"
+    )

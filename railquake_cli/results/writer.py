@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from railquake_cli.errors import ResultsError
-from railquake_cli.results.reader import read_header
+from railquake_cli.results.reader import check_writable, read_header
 from railquake_cli.results.schema import (
     CASE_PENDING,
     FORMAT_NAME,
@@ -228,7 +228,7 @@ class ResultsWriter:
         import h5py
 
         path = Path(path)
-        read_header(path)  # ResultsError if not ours
+        check_writable(path, read_header(path))  # ResultsError if not ours, or another format
         try:
             probe = h5py.File(path, "r+", libver="latest", locking=False)
         except OSError:

@@ -39,6 +39,7 @@ from railquake_cli.results import (
     read_results,
 )
 from railquake_cli.results.lock import OutputLock
+from railquake_cli.results.reader import check_writable
 from railquake_cli.results.schema import as_stored
 from railquake_cli.study.config import Study
 from railquake_cli.study.execution import open_backend
@@ -520,6 +521,7 @@ def run_study(
         resume = out.exists() and not options.fresh
         if resume:
             header = read_header(out)
+            check_writable(out, header)
             if header["config_sha256"] != study.sha256:
                 from railquake_cli.study.config import config_diff
 

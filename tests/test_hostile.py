@@ -525,6 +525,37 @@ def test_a_file_of_another_format_version_is_never_written_into(runner, tmp_path
         assert out.read_bytes() == before
 
 
+case("stdout-full", "output", "`rq records list ... > /dev/full` (stdout on a full disk)", "exit 1")
+case(
+    "stdout-closed",
+    "output",
+    "`rq records list` piped to a reader that left first (`head`)",
+    "exit 1",
+)
+
+
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="needs /dev/full (Linux)")
+def test_a_full_or_closed_stdout_ends_in_one_line_or_quietly():
+    """Real processes: stdout on /dev/full gives one line on stderr and status 1; a reader that
+    left before rq wrote gives status 1 and no message (click's broken-pipe rule); never a
+    traceback or an internal error."""
+    args = [sys.executable, "-m", "railquake_cli", "records", "list", "fema-p695:farfield"]
+    with open("/dev/full", "w") as full:
+        done = subprocess.run(args, stdout=full, stderr=subprocess.PIPE, text=True, timeout=120)
+    assert done.returncode == 1, done.stderr
+    lines = done.stderr.strip().splitlines()
+    assert lines == [
+        "rq: error: cannot write to standard output (No space left on device); the output is "
+        "incomplete"
+    ]
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert proc.stdout is not None and proc.stderr is not None
+    proc.stdout.close()  # the reader leaves before rq has written anything
+    err = proc.stderr.read()
+    assert proc.wait(timeout=120) == 1, err
+    assert "Traceback" not in err and "internal error" not in err and "Exception" not in err
+
+
 case("run-log-is-study", "options", "`rq run S.yaml --log S.yaml` (or the results file)", "exit 2")
 
 

@@ -58,17 +58,26 @@ class RqGroup(click.Group):
                     real_stderr.flush()
                     os._exit(code)
             ctx.exit(code)
+        except OSError as exc:
+            if isinstance(exc, BrokenPipeError) or _is_stdout_error():
+                raise  # stdout is gone or full: main() says so (or click, for a broken pipe)
+            self._internal_error(ctx, exc)
         except Exception as exc:  # a bug: say so in one line, exit 1; --debug shows where
-            debug = bool((ctx.obj or {}).get("debug")) or os.environ.get("RQ_DEBUG") == "1"
-            if debug:
-                traceback.print_exc()
-            first = str(exc).splitlines()[0] if str(exc) else ""
-            click.echo(
-                f"rq: error: internal error {type(exc).__name__}: {first} "
-                "(rerun with rq --debug ... for the traceback)",
-                err=True,
-            )
-            ctx.exit(EXIT_RUN_FAILED)
+            self._internal_error(ctx, exc)
+
+    @staticmethod
+    def _internal_error(ctx: click.Context, exc: Exception) -> None:
+        """A bug: one line, exit 1; --debug (or RQ_DEBUG=1) shows the traceback."""
+        debug = bool((ctx.obj or {}).get("debug")) or os.environ.get("RQ_DEBUG") == "1"
+        if debug:
+            traceback.print_exc()
+        first = str(exc).splitlines()[0] if str(exc) else ""
+        click.echo(
+            f"rq: error: internal error {type(exc).__name__}: {first} "
+            "(rerun with rq --debug ... for the traceback)",
+            err=True,
+        )
+        ctx.exit(EXIT_RUN_FAILED)
 
 
 @click.group(cls=RqGroup, context_settings={"help_option_names": ["-h", "--help"]})
@@ -137,9 +146,51 @@ def _examples_last(command: click.Command) -> None:
 _register_all()
 
 
+def _stdout_gone() -> None:
+    """Point stdout at /dev/null, so that the interpreter's own flush at exit stays quiet."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError):  # pragma: no cover - no real stdout
+        pass
+
+
 def main(argv: list[str] | None = None) -> None:
-    """Console-script entry point."""
-    cli.main(args=argv, prog_name="rq")
+    """Console-script entry point.
+
+    A closed stdout (``rq ... | head``: the reader left) ends the command quietly with status 1
+    (click's own handling of a broken pipe, and the same for what is still buffered at the end);
+    a stdout that cannot take the output (``> /dev/full``: a full disk) with one line on stderr
+    and status 1 (docs/reliability.md)."""
+    try:
+        try:
+            cli.main(args=argv, prog_name="rq")
+        finally:
+            sys.stdout.flush()  # what is still buffered fails here, not at the exit
+    except BrokenPipeError:
+        _stdout_gone()
+        sys.exit(EXIT_RUN_FAILED)
+    except OSError as exc:
+        if not _is_stdout_error():
+            raise
+        _stdout_gone()
+        click.echo(
+            f"rq: error: cannot write to standard output ({exc.strerror or exc}); "
+            "the output is incomplete",
+            err=True,
+        )
+        sys.exit(EXIT_RUN_FAILED)
+
+
+def _is_stdout_error() -> bool:
+    """Whether stdout can no longer be written (what an OSError at the top means then)."""
+    try:
+        sys.stdout.write("")
+        sys.stdout.flush()
+    except OSError:
+        return True
+    return False
 
 
 if __name__ == "__main__":  # pragma: no cover

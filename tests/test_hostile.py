@@ -525,6 +525,22 @@ def test_a_file_of_another_format_version_is_never_written_into(runner, tmp_path
         assert out.read_bytes() == before
 
 
+case("state-unknown", "results file", "a case state code outside the known five", "exit 2")
+
+
+def test_an_unknown_case_state_is_refused_not_counted_nowhere(runner, small, tmp_path):
+    damaged = tmp_path / "d.h5"
+    damaged.write_bytes(small.read_bytes())
+    with h5py.File(damaged, "r+", libver="latest", locking=False) as f:
+        f["cases"]["state"][1, 0, 2] = 7
+    for args in (
+        ["status", damaged],
+        ["rank", damaged],
+        ["limits", "--period", "0.7", "--results", damaged],
+    ):
+        one_line_error(invoke(runner, args, 2), str(damaged), "unknown state code", "7 at record 1")
+
+
 case("stdout-full", "output", "`rq records list ... > /dev/full` (stdout on a full disk)", "exit 1")
 case(
     "stdout-closed",

@@ -22,6 +22,7 @@ from railquake_cli.results.schema import (
     RECORD_FIELDS,
     REQUIRED_RECORD_FIELDS,
     SESSION_DTYPE,
+    STATE_NAMES,
     TRACK_DATASETS,
     Session,
     decode_text,
@@ -423,6 +424,15 @@ def _read(path: Path, f: Any) -> StudyResults:
     expected = (n_rec, len(speeds), len(periods))
     if state.shape != expected:
         raise ResultsError(f"{path}: cases/state has shape {state.shape}, expected {expected}")
+    unknown = ~np.isin(state, list(STATE_NAMES))
+    if unknown.any():
+        i, j, k = (int(x[0]) for x in np.nonzero(unknown))
+        raise ResultsError(
+            f"{path}: cases/state holds {int(unknown.sum())} unknown state code(s) (e.g. "
+            f"{int(state[i, j, k])} at record {i}, speed {j}, period {k}; known: "
+            f"{', '.join(f'{c} {n}' for c, n in STATE_NAMES.items())}): the file is damaged; "
+            "rerun the study with `rq run --fresh`"
+        )
     status = decode_text(f.attrs.get("status", b"partial")).strip()
     if np.any(state == CASE_PENDING):
         status = "partial"

@@ -529,6 +529,8 @@ case("state-unknown", "results file", "a case state code outside the known five"
 
 
 def test_an_unknown_case_state_is_refused_not_counted_nowhere(runner, small, tmp_path):
+    from railquake_cli.errors import ResultsError
+
     damaged = tmp_path / "d.h5"
     damaged.write_bytes(small.read_bytes())
     with h5py.File(damaged, "r+", libver="latest", locking=False) as f:
@@ -539,6 +541,10 @@ def test_an_unknown_case_state_is_refused_not_counted_nowhere(runner, small, tmp
         ["limits", "--period", "0.7", "--results", damaged],
     ):
         one_line_error(invoke(runner, args, 2), str(damaged), "unknown state code", "7 at record 1")
+    before = damaged.read_bytes()
+    with pytest.raises(ResultsError, match="unknown state code"):
+        ResultsWriter.resume(damaged)  # what rq run's resume does: refused, nothing written
+    assert damaged.read_bytes() == before
 
 
 case("stdout-full", "output", "`rq records list ... > /dev/full` (stdout on a full disk)", "exit 1")

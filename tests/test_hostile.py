@@ -525,6 +525,35 @@ def test_a_file_of_another_format_version_is_never_written_into(runner, tmp_path
         assert out.read_bytes() == before
 
 
+case("csv-time-ms", "record", "`rq check` of a CSV whose time column is in milliseconds", "exit 2")
+case("csv-cm-s2", "record", "`rq check` of a CSV in cm/s2 given as g (218 g peaks)", "exit 2")
+
+
+def test_csv_records_get_the_bounds_of_at2_files(tmp_path):
+    """A CSV record is held to the ground-motion bounds of an AT2 file (docs/records.md): a time
+    step outside 1e-4..1 s (a milliseconds column), a sample beyond 100 g (cm/s2 read as g or
+    as m/s2) is refused naming the file; a real one in range reads as before."""
+    from railquake_cli.errors import RecordError
+    from railquake_cli.records import read_time_accel_csv
+
+    t = np.arange(400) * 0.01
+    a_g = 0.3 * np.sin(2 * np.pi * 1.5 * t)
+    good = tmp_path / "good.csv"
+    good.write_text("time,accel\n" + "".join(f"{x:.4f},{y:.6f}\n" for x, y in zip(t, a_g)))
+    accel, dt = read_time_accel_csv(good, "g")
+    assert dt == pytest.approx(0.01) and np.max(np.abs(accel)) == pytest.approx(0.3 * 9.81, 1e-4)
+    ms = tmp_path / "ms.csv"
+    ms.write_text("".join(f"{1000 * x:.1f},{y:.6f}\n" for x, y in zip(t, a_g)))
+    with pytest.raises(RecordError, match="milliseconds"):
+        read_time_accel_csv(ms, "g")
+    cm = tmp_path / "cm.csv"
+    cm.write_text("".join(f"{x:.4f},{2138 * y:.4f}\n" for x, y in zip(t, a_g / 0.3)))  # 2.18 g in cm/s2
+    for units in ("g", "m/s2"):
+        with pytest.raises(RecordError, match=r"cm/s2") as err:
+            read_time_accel_csv(cm, units)
+        assert str(cm) in str(err.value)
+
+
 case("state-unknown", "results file", "a case state code outside the known five", "exit 2")
 
 

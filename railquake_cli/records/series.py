@@ -70,7 +70,29 @@ def read_time_accel_csv(path: Path, units: str) -> tuple[Any, float]:
             f"{path}: the time column is not uniformly spaced (sample {bad}); expected a constant "
             "time step"
         )
+    from railquake_cli.records.at2 import DT_BOUNDS_S, MAX_ABS_VALUE, MAX_NPTS
+
+    # the bounds of a ground motion, as for AT2 files (docs/records.md, Bounds)
+    if not DT_BOUNDS_S[0] <= dt <= DT_BOUNDS_S[1]:
+        hint = " (is the time column in milliseconds?)" if dt > DT_BOUNDS_S[1] else ""
+        raise RecordError(
+            f"{path}: time step {dt:g} s, outside {DT_BOUNDS_S[0]:g} to {DT_BOUNDS_S[1]:g} s"
+            f"{hint}; expected the time column in seconds"
+        )
+    if len(times) > MAX_NPTS:
+        raise RecordError(f"{path}: {len(times)} samples, expected at most {MAX_NPTS}")
     accel = np.asarray(values, dtype=np.float64)
+    limit_g = MAX_ABS_VALUE["acceleration"]
+    limit = limit_g if units == "g" else limit_g * G_MPS2
+    big = np.flatnonzero(np.abs(accel) > limit)
+    if big.size:
+        k = int(big[0])
+        shown = "g" if units == "g" else "m/s2"
+        raise RecordError(
+            f"{path}: sample {k + 1}: acceleration {accel[k]:g} {shown} is beyond ±{limit:g} "
+            f"{shown} (±{limit_g:g} g); expected a ground motion's acceleration (is it in "
+            "cm/s2? give it in g or m/s2 with --units)"
+        )
     if units == "g":
         accel = accel * G_MPS2
     return accel, dt

@@ -539,15 +539,19 @@ def test_csv_records_get_the_bounds_of_at2_files(tmp_path):
     t = np.arange(400) * 0.01
     a_g = 0.3 * np.sin(2 * np.pi * 1.5 * t)
     good = tmp_path / "good.csv"
-    good.write_text("time,accel\n" + "".join(f"{x:.4f},{y:.6f}\n" for x, y in zip(t, a_g)))
+    good.write_text(
+        "time,accel\n" + "".join(f"{x:.4f},{y:.6f}\n" for x, y in zip(t, a_g, strict=True))
+    )
     accel, dt = read_time_accel_csv(good, "g")
     assert dt == pytest.approx(0.01) and np.max(np.abs(accel)) == pytest.approx(0.3 * 9.81, 1e-4)
     ms = tmp_path / "ms.csv"
-    ms.write_text("".join(f"{1000 * x:.1f},{y:.6f}\n" for x, y in zip(t, a_g)))
+    ms.write_text("".join(f"{1000 * x:.1f},{y:.6f}\n" for x, y in zip(t, a_g, strict=True)))
     with pytest.raises(RecordError, match="milliseconds"):
         read_time_accel_csv(ms, "g")
     cm = tmp_path / "cm.csv"
-    cm.write_text("".join(f"{x:.4f},{2138 * y:.4f}\n" for x, y in zip(t, a_g / 0.3)))  # 2.18 g in cm/s2
+    cm.write_text(
+        "".join(f"{x:.4f},{2138 * y:.4f}\n" for x, y in zip(t, a_g / 0.3, strict=True))
+    )  # 2.18 g in cm/s2
     for units in ("g", "m/s2"):
         with pytest.raises(RecordError, match=r"cm/s2") as err:
             read_time_accel_csv(cm, units)

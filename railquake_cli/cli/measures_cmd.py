@@ -56,9 +56,10 @@ def measures_command(record: str, period_s: float, as_json: bool) -> None:
         intensity_measures,
         significant_duration,
     )
-    from railquake_cli.records import load_record
+    from railquake_cli.records import check_measurable, load_record
 
     rec = load_record(record)
+    check_measurable(rec.accel_g, rec.meta.dt_s, period_s, str(rec.meta.path or record))
     accel_mps2 = rec.accel_g * G_MPS2
     dt_s = rec.meta.dt_s
     options = MeasureOptions()

@@ -34,6 +34,7 @@ from railquake_cli.records.selection import (
     write_selection,
 )
 from railquake_cli.records.series import (
+    check_measurable,
     read_time_accel_csv,
     read_track_record,
     read_velocity_displacement,
@@ -66,6 +67,7 @@ __all__ = [
     "read_catalogue",
     "read_peer_series",
     "read_selection",
+    "check_measurable",
     "read_time_accel_csv",
     "read_track_record",
     "read_velocity_displacement",

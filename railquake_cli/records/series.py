@@ -98,6 +98,25 @@ def read_time_accel_csv(path: Path, units: str) -> tuple[Any, float]:
     return accel, dt
 
 
+def check_measurable(accel: Any, dt_s: float, period_s: float, where: str) -> None:
+    """RecordError naming ``where`` when a record cannot be measured at T1 = ``period_s``: all
+    its samples are zero (every measure would be 0 and pass any check), or it lasts less than
+    one period (its spectral values at T1 would be those of a pulse, not of a response)."""
+    import numpy as np
+
+    a = np.asarray(accel)
+    if a.size < 2:
+        return  # too few samples to measure at all: the measures say so themselves
+    if not np.any(a):
+        raise RecordError(f"{where}: all {a.size} samples are zero; expected a record of motion")
+    duration = a.size * dt_s
+    if duration < period_s:
+        raise RecordError(
+            f"{where}: lasts {duration:g} s, less than the period T1 = {period_s:g} s; expected "
+            "a record at least one period long"
+        )
+
+
 def read_track_record(path_text: str, units: str | None) -> tuple[Any, float, str, str]:
     """(accel [m/s²], dt [s], description, AT2 title or "") of an AT2 or CSV record."""
     from railquake_cli import G_MPS2

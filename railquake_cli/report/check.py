@@ -113,7 +113,11 @@ def check_track_record(
     import numpy as np
 
     from railquake_cli.measures import intensity_measures
-    from railquake_cli.records import read_track_record, read_velocity_displacement
+    from railquake_cli.records import (
+        check_measurable,
+        read_track_record,
+        read_velocity_displacement,
+    )
     from railquake_cli.reduce import check_against_limit, limits_at_period
     from railquake_cli.reduce.bootstrap import derailment_probability
     from railquake_cli.study.stored import study_conditioning, study_measure_options
@@ -122,6 +126,7 @@ def check_track_record(
     at = limits_at_period(red.limits, period_s, name)
     lim = at.at_speed(speed_kmh)
     accel, dt, described, title = read_track_record(track_record, units)
+    check_measurable(accel, dt, period_s, track_record)
     vel, disp = read_velocity_displacement(velocity_path, displacement_path, accel.size, dt)
     options, options_note = study_measure_options(res)
     cond, cond_note = study_conditioning(res)

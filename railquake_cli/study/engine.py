@@ -413,11 +413,16 @@ def load_records(study: Study) -> list[Any]:
             sources[key] = open_source(r.source, catalogue=r.catalogue, base_dir=r.base_dir)
         rec = sources[key].load(r.meta.id)
         accel = np.asarray(rec.accel_g)
+        longest = float(np.max(study.periods_s))
+        duration = accel.size * rec.meta.dt_s
         problem = (
             f"{accel.size} sample(s), expected at least 2"
             if accel.size < 2
             else "all samples are zero, expected a ground motion that can be scaled to a PGA"
             if not np.any(accel)
+            else f"lasts {duration:g} s, less than the longest period T1 = {longest:g} s; "
+            "expected a record at least one period long"
+            if duration < longest
             else None
         )
         if problem is not None:  # refused before the results file is created

@@ -594,6 +594,26 @@ def test_a_record_shorter_than_the_period_or_all_zero_is_refused(runner, tmp_pat
     assert not (tmp_path / "s.h5").exists()
 
 
+case(
+    "study-name-not-utf8", "options", "`rq run` of a study file whose name is not UTF-8", "accepted"
+)
+
+
+def test_a_study_file_name_that_is_not_utf8_runs(runner, tmp_path):
+    """The name's bytes reach the results file's provenance as U+FFFD, never an internal error."""
+    study = tmp_path / os.fsdecode(b"st\xffudy.yaml")
+    study.write_text(STUDY, encoding="utf-8")
+    out = tmp_path / "s.h5"
+    invoke(runner, ["run", study, "-o", out, "-j", "1", "-q"], 0)
+    assert read_results(out).count(CASE_DONE) == 1
+    # what the provenance stores of such a name (the command line of a real rq run)
+    from railquake_cli.results.schema import encode_fixed, safe_text
+
+    assert safe_text(str(study)).endswith("st\ufffdudy.yaml")
+    assert encode_fixed(f"rq run {study}", 1024).decode("utf-8").endswith("st\ufffdudy.yaml")
+    assert safe_text("plain é text") == "plain é text"
+
+
 case("state-unknown", "results file", "a case state code outside the known five", "exit 2")
 
 

@@ -168,9 +168,16 @@ SESSION_DTYPE = np.dtype(
 )
 
 
+def safe_text(text: str) -> str:
+    """``text`` with what UTF-8 cannot hold (the surrogates Python makes of a file name's
+    non-UTF-8 bytes) replaced by U+FFFD, so it can be stored; valid text is unchanged."""
+    return text.encode("utf-8", "surrogateescape").decode("utf-8", "replace")
+
+
 def encode_fixed(text: str, nbytes: int) -> bytes:
-    """UTF-8 bytes of ``text`` cut to at most ``nbytes`` without splitting a character."""
-    raw = text.encode("utf-8")
+    """UTF-8 bytes of ``text`` (:func:`safe_text`) cut to at most ``nbytes`` without splitting a
+    character."""
+    raw = safe_text(text).encode("utf-8")
     if len(raw) <= nbytes:
         return raw
     return raw[:nbytes].decode("utf-8", errors="ignore").encode("utf-8")

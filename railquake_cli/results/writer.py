@@ -40,6 +40,7 @@ from railquake_cli.results.schema import (
     CaseResult,
     decode_text,
     encode_fixed,
+    safe_text,
 )
 
 
@@ -155,7 +156,9 @@ class ResultsWriter:
             for key, value in _versions().items():
                 f.attrs[key] = value
             f.attrs["host"] = socket.gethostname()
-            f.attrs["command_line"] = command_line if command_line is not None else _argv()
+            f.attrs["command_line"] = safe_text(
+                command_line if command_line is not None else _argv()
+            )
             # mutable mirrors of the latest session, fixed size so they are modified in place
             f.attrs.create("status", np.bytes_("partial"), dtype="S16")
             f.attrs.create("started_at", np.bytes_(_now()), dtype="S32")
@@ -375,7 +378,7 @@ def _record_columns(records: Sequence[Any]) -> dict[str, NDArray[Any]]:
         values = [getattr(r, fname, None) for r in records]
         if kind is str:
             columns[fname] = np.array(
-                ["" if v is None else str(v) for v in values], dtype=h5py.string_dtype()
+                ["" if v is None else safe_text(str(v)) for v in values], dtype=h5py.string_dtype()
             )
         elif kind is int:
             columns[fname] = np.array([-1 if v is None else int(v) for v in values], np.int64)

@@ -589,7 +589,9 @@ def test_a_record_shorter_than_the_period_or_all_zero_is_refused(runner, tmp_pat
         encoding="utf-8",
     )
     one_line_error(
-        invoke(runner, ["run", study, "-o", tmp_path / "s.h5"], 2), "short", "less than the longest"
+        invoke(runner, ["run", study, "-o", tmp_path / "s.h5"], 2),
+        "short",
+        "less than the period T1 = 0.7 s",
     )
     assert not (tmp_path / "s.h5").exists()
 

@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from railquake_cli import G_MPS2
-from railquake_cli.errors import ConfigError, ParameterError, RunFailure
+from railquake_cli.errors import ConfigError, ParameterError, RecordError, RunFailure
 from railquake_cli.measures.conditioning import Conditioning, condition_motion, resample_factor
 from railquake_cli.results import (
     CASE_CENSORED,
@@ -403,7 +403,7 @@ def record_window(accel_g: NDArray[np.float64], dt_s: float, study: Study) -> tu
 
 
 def load_records(study: Study) -> list[Any]:
-    from railquake_cli.records import open_source
+    from railquake_cli.records import check_measurable, open_source
 
     sources: dict[tuple[str, str | None], Any] = {}
     out = []
@@ -413,22 +413,13 @@ def load_records(study: Study) -> list[Any]:
             sources[key] = open_source(r.source, catalogue=r.catalogue, base_dir=r.base_dir)
         rec = sources[key].load(r.meta.id)
         accel = np.asarray(rec.accel_g)
-        longest = float(np.max(study.periods_s))
-        duration = accel.size * rec.meta.dt_s
-        problem = (
-            f"{accel.size} sample(s), expected at least 2"
-            if accel.size < 2
-            else "all samples are zero, expected a ground motion that can be scaled to a PGA"
-            if not np.any(accel)
-            else f"lasts {duration:g} s, less than the longest period T1 = {longest:g} s; "
-            "expected a record at least one period long"
-            if duration < longest
-            else None
-        )
-        if problem is not None:  # refused before the results file is created
-            raise study.error(
-                ("records",), f"record {r.meta.id} ({rec.meta.path or r.source}): {problem}"
-            )
+        where = f"record {r.meta.id} ({rec.meta.path or r.source})"
+        try:  # refused before the results file is created
+            if accel.size < 2:
+                raise RecordError(f"{where}: {accel.size} sample(s), expected at least 2")
+            check_measurable(accel, rec.meta.dt_s, float(np.max(study.periods_s)), where)
+        except RecordError as exc:
+            raise study.error(("records",), str(exc)) from None
         out.append(rec)
     return out
 

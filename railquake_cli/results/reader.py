@@ -424,15 +424,7 @@ def _read(path: Path, f: Any) -> StudyResults:
     expected = (n_rec, len(speeds), len(periods))
     if state.shape != expected:
         raise ResultsError(f"{path}: cases/state has shape {state.shape}, expected {expected}")
-    unknown = ~np.isin(state, list(STATE_NAMES))
-    if unknown.any():
-        i, j, k = (int(x[0]) for x in np.nonzero(unknown))
-        raise ResultsError(
-            f"{path}: cases/state holds {int(unknown.sum())} unknown state code(s) (e.g. "
-            f"{int(state[i, j, k])} at record {i}, speed {j}, period {k}; known: "
-            f"{', '.join(f'{c} {n}' for c, n in STATE_NAMES.items())}): the file is damaged; "
-            "rerun the study with `rq run --fresh`"
-        )
+    check_states(path, state)
     status = decode_text(f.attrs.get("status", b"partial")).strip()
     if np.any(state == CASE_PENDING):
         status = "partial"
@@ -538,3 +530,17 @@ def check_writable(path: Path | str, header: dict[str, Any]) -> None:
         f"{path}: results format version {version}, this rq writes version {FORMAT_VERSION} "
         f"({hint})"
     )
+
+
+def check_states(path: Path | str, state: NDArray[np.int8]) -> None:
+    """ResultsError naming a case when ``state`` holds a code outside the known five (damage):
+    such a case would be counted nowhere, and a resume would never redo it."""
+    unknown = ~np.isin(state, list(STATE_NAMES))
+    if unknown.any():
+        i, j, k = (int(x[0]) for x in np.nonzero(unknown))
+        raise ResultsError(
+            f"{path}: cases/state holds {int(unknown.sum())} unknown state code(s) (e.g. "
+            f"{int(state[i, j, k])} at record {i}, speed {j}, period {k}; known: "
+            f"{', '.join(f'{c} {n}' for c, n in STATE_NAMES.items())}): the file is damaged; "
+            "rerun the study with `rq run --fresh`"
+        )

@@ -25,7 +25,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from railquake_cli.errors import ResultsError
-from railquake_cli.results.reader import check_writable, open_h5_read, read_header
+from railquake_cli.results.reader import (
+    check_states,
+    check_writable,
+    open_h5_read,
+    read_header,
+)
 from railquake_cli.results.schema import (
     CASE_PENDING,
     FORMAT_NAME,
@@ -233,12 +238,7 @@ class ResultsWriter:
         path = Path(path)
         check_writable(path, read_header(path))  # ResultsError if not ours, or another format
         with open_h5_read(path) as f:
-            unknown = ~np.isin(np.asarray(f["cases"]["state"][...]), list(STATE_NAMES))
-        if unknown.any():
-            raise ResultsError(
-                f"{path}: cases/state holds {int(unknown.sum())} unknown state code(s): the file "
-                "is damaged and is not continued; rerun the study with `rq run --fresh`"
-            )
+            check_states(path, np.asarray(f["cases"]["state"][...]))
         try:
             probe = h5py.File(path, "r+", libver="latest", locking=False)
         except OSError:

@@ -992,7 +992,18 @@ def _table_rows() -> dict[str, tuple[str, str, str]]:
     return rows
 
 
+def _import_fault_modules() -> None:
+    """The cases of the later fault rounds live in ``tests/test_faults_*.py`` (each registers
+    with :func:`case`): import them so the table check sees every case even when this file is
+    run alone."""
+    import importlib
+
+    for path in sorted(Path(__file__).parent.glob("test_faults_*.py")):
+        importlib.import_module(path.stem)
+
+
 def test_reliability_table_lists_every_case():
+    _import_fault_modules()
     rows = _table_rows()
     missing = sorted(set(CASES) - set(rows))
     assert not missing, f"docs/reliability.md lacks rows for {missing}"
@@ -1003,6 +1014,7 @@ def test_reliability_table_lists_every_case():
 
 def render_table() -> str:
     """The rows of docs/reliability.md's table (``python tests/test_hostile.py`` prints them)."""
+    _import_fault_modules()
     out = ["| case | kind | input | outcome |", "|---|---|---|---|"]
     for ident, (kind, what, outcome) in CASES.items():
         assert "|" not in what + kind + outcome, ident
@@ -1011,4 +1023,8 @@ def render_table() -> str:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    print(render_table(), end="")
+    # through the importable module, whose CASES the test_faults_* modules register into
+    sys.path.insert(0, str(Path(__file__).parent))
+    import test_hostile
+
+    print(test_hostile.render_table(), end="")

@@ -100,5 +100,7 @@ def test_kill_9_at_random_moments_then_resume(tmp_path):
     assert final.returncode == 0, final.stderr
     assert read_results(out).status == "complete"
     assert_same_results(reference, out)
-    assert not list(tmp_path.glob("killed.h5.tmp-*"))  # stale temporaries are cleaned up
+    # stale temporaries are cleaned up (older rq: NAME.tmp-PID; now .NAME.rq-tmp-PID-RANDOM)
+    assert not list(tmp_path.glob("killed.h5.tmp-*"))
+    assert not list(tmp_path.glob(".killed.h5.rq-tmp-*"))
     assert any(n > 0 for n in outcomes), outcomes  # some kill hit a run with cases written

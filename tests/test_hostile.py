@@ -918,6 +918,7 @@ def test_no_rebuild_without_room_for_the_copy(runner, tmp_path, monkeypatch):
     result = invoke(runner, ["run", study, "-o", out, "-q"], 1)
     one_line_error(result, str(out), "no space left on device (1 of 1 cases are safe in the file)")
     assert out.read_bytes() == before and not list(tmp_path.glob("s.h5.tmp-*"))
+    assert not list(tmp_path.glob(".s.h5.rq-tmp-*"))
     monkeypatch.setattr(shutil, "disk_usage", real)
     invoke(runner, ["run", study, "-o", out, "-q"], 0)
     assert read_results(out).count(CASE_DONE) == 1

@@ -3,9 +3,11 @@
 Each layer of the library imports only the layers below it, at the top of a module or inside a
 function:
 
-    cli  →  report, bench  →  study  →  reduce  →  results  →  model, measures, records  →  errors
+    cli  →  report, bench  →  study  →  reduce  →  results  →  model, measures, records  →  files
+         →  errors
 
-(``errors.py`` and the package's ``__init__`` — ``G_MPS2``, ``__version__`` — are the bottom;
+(``files.py`` writes every output file beside its target and renames it into place; ``errors.py``
+and the package's ``__init__`` — ``G_MPS2``, ``__version__`` — are the bottom;
 layers on one tier do not import each other; ``__main__.py`` is the entry point above the CLI.)
 Besides: click only in the CLI; matplotlib only inside functions (lazily); no name starting with
 an underscore imported from another file of the package; the library never imports the research
@@ -24,15 +26,16 @@ PACKAGE = ROOT / "railquake_cli"
 RESEARCH = ROOT / "research"
 
 TIER = {
-    "cli": 6,
-    "report": 5,
-    "bench": 5,
-    "study": 4,
-    "reduce": 3,
-    "results": 2,
-    "model": 1,
-    "measures": 1,
-    "records": 1,
+    "cli": 7,
+    "report": 6,
+    "bench": 6,
+    "study": 5,
+    "reduce": 4,
+    "results": 3,
+    "model": 2,
+    "measures": 2,
+    "records": 2,
+    "files": 1,  # files.py: writing a file beside its target and renaming it into place
     "errors": 0,
     "": 0,  # railquake_cli/__init__.py: G_MPS2, __version__
 }

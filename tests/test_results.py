@@ -211,7 +211,7 @@ def test_killed_writer_leaves_readable_file_and_resume_rebuilds(tmp_path, kill_a
     np.testing.assert_array_equal(again.limit_pga_g, res.limit_pga_g)
     np.testing.assert_array_equal(again.measure_values, res.measure_values)
     assert again.sessions[0].status == "interrupted"
-    assert not list(tmp_path.glob("*.tmp-*"))
+    assert not list(tmp_path.glob("*.tmp-*")) and not list(tmp_path.glob(".*.rq-tmp-*"))
 
 
 def test_reader_errors_name_the_file(tmp_path):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import datetime as _dt
 import os
 import shlex
@@ -52,8 +53,16 @@ class ProgressReporter:
     def _log(self, text: str) -> None:
         if self.log is not None:
             stamp = _dt.datetime.now().isoformat(timespec="seconds")
-            self.log.write(f"{stamp} {text}\n")
-            self.log.flush()
+            try:
+                self.log.write(f"{stamp} {text}\n")
+                self.log.flush()
+            except OSError as exc:  # a full disk: the log stops, the run (and its file) go on
+                name = getattr(self.log, "name", "the log")
+                self.log = None
+                warn(
+                    f"--log {name}: cannot write to it ({exc.strerror or exc}); the log stops "
+                    "here, the run goes on"
+                )
 
     def _err(self, text: str) -> None:
         if self.mode == "quiet":
@@ -315,7 +324,8 @@ def run_command(
     finally:
         signal.signal(signal.SIGTERM, previous)
         if log is not None:
-            log.close()
+            with contextlib.suppress(OSError):  # what a full disk refused was said already
+                log.close()
     if summary.failed_in_file:
         raise click.exceptions.Exit(1)
 

@@ -43,6 +43,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from railquake_cli.errors import RecordError
+from railquake_cli.files import write_text_atomically
 from railquake_cli.records.types import Record, RecordMeta
 
 HEADER_LINES = 4
@@ -604,7 +605,7 @@ def write_peer_series(
     Parameters
     ----------
     path : path-like
-        Output file (overwritten).
+        Output file (replaced: written beside it, then renamed over it).
     values : array_like, shape (n,)
         The samples, finite, n ≥ 1: acceleration [g], velocity [cm/s] or displacement [cm],
         as ``kind`` says.
@@ -624,16 +625,22 @@ def write_peer_series(
     ------
     RecordError
         An unknown ``kind``, ``values`` not a non-empty 1-D array of finite numbers, ``dt_s``
-        not > 0, or the file cannot be written; nothing is written in the first three cases.
+        not > 0; nothing is written.
+    InputError, RunFailure
+        The file cannot be written (``railquake_cli.files.write_error``: a read-only folder, a
+        full disk); an existing file of that name is left as it was.
     """
     p = Path(path)
     text = _format_series(values, dt_s, kind, title, where=str(p))
-    try:
-        with open(p, "w", encoding="utf-8", newline="") as fh:
-            fh.write(text)
-    except OSError as exc:
-        raise RecordError(f"{p}: cannot be written ({exc.strerror or exc})") from None
-    return p
+    return write_text_atomically(p, text)  # beside the file, renamed into place
+
+
+def peer_series_text(
+    values: ArrayLike, dt_s: float, kind: str, title: str, where: str = "series"
+) -> str:
+    """The text :func:`write_peer_series` writes (``where`` names the file in its errors), for
+    a caller that writes several files together (``railquake_cli.files``)."""
+    return _format_series(values, dt_s, kind, title, where=where)
 
 
 def write_at2(

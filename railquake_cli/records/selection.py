@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from railquake_cli.errors import InputError
+from railquake_cli.files import save_figure, write_error, write_text_atomically
 from railquake_cli.records.types import DISTANCE_FIELDS, RecordMeta
 
 DEFAULT_MAGNITUDE_EDGES: tuple[float, ...] = (5.0, 6.5, 8.0)
@@ -391,10 +392,9 @@ def write_selection(path: str | os.PathLike[str], selection: Selection) -> Path:
     )
     try:
         p.parent.mkdir(parents=True, exist_ok=True)
-        p.write_text(text, encoding="utf-8")
     except OSError as exc:
-        raise InputError(f"{p}: cannot write the selection file ({exc.strerror or exc})") from None
-    return p
+        raise write_error(p, exc) from None
+    return write_text_atomically(p, text)  # beside the file, renamed into place
 
 
 def _node_line(node: Any, keys: Sequence[str | int]) -> int | None:
@@ -718,7 +718,6 @@ def plot_selection(
     p = Path(path)
     try:
         p.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(p)
     except OSError as exc:
-        raise InputError(f"{p}: cannot write the chart ({exc.strerror or exc})") from None
-    return p
+        raise write_error(p, exc) from None
+    return save_figure(fig, p)  # beside the file, renamed into place

@@ -28,7 +28,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from railquake_cli.errors import RecordError
+from railquake_cli.files import write_text_atomically
 
 DT_S = 0.005
 """The sample interval of the synthetic records [s]."""
@@ -195,8 +195,8 @@ def write_synthetic_at2(path: Path, accel_g: NDArray[np.float64], dt_s: float, t
 
     Raises
     ------
-    RecordError
-        The file cannot be written.
+    InputError, RunFailure
+        The file cannot be written (``railquake_cli.files.write_error``).
     """
     text = synthetic_at2_text(accel_g, dt_s, title)
     try:
@@ -204,11 +204,5 @@ def write_synthetic_at2(path: Path, accel_g: NDArray[np.float64], dt_s: float, t
             return False
     except (OSError, UnicodeDecodeError):
         pass
-    tmp = path.with_name(path.name + ".tmp")
-    try:
-        tmp.write_text(text, encoding="utf-8")
-        tmp.replace(path)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        raise RecordError(f"{path}: cannot be written ({exc.strerror or exc})") from None
+    write_text_atomically(path, text)  # beside the file, renamed into place
     return True

@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from railquake_cli.errors import InputError
+from railquake_cli.files import write_text_atomically
 
 if TYPE_CHECKING:
     from railquake_cli.reduce import StudyReduction
@@ -489,14 +490,7 @@ def write_report(
         on_warning=on_warning,
     )
     html = render_report(context)
-    path = Path(output)
-    tmp = path.with_name(f".{path.name}.tmp")
-    try:
-        tmp.write_text(html, encoding="utf-8")
-        tmp.replace(path)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        raise InputError(f"-o {path}: cannot be written ({exc})") from None
+    path = write_text_atomically(Path(output), html)  # beside the file, renamed into place
     return path, context
 
 

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from railquake_cli import files
 from railquake_cli.errors import InputError
 from railquake_cli.reduce.bands import band_for_period
 from railquake_cli.reduce.fragility import fragility_probability
@@ -459,9 +460,6 @@ def write_figures(
 
 
 def save_figure(fig: Any, path: Path, dpi: int = 150) -> Path:
-    """Write ``fig`` to ``path``; InputError naming the file when it cannot be written."""
-    try:
-        fig.savefig(path, dpi=dpi)
-    except OSError as exc:
-        raise InputError(f"{path}: cannot be written ({exc})") from None
-    return path
+    """Write ``fig`` to ``path``, beside it and renamed into place
+    (:func:`railquake_cli.files.save_figure`: one line naming the file when it cannot)."""
+    return files.save_figure(fig, path, dpi=dpi)

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from railquake_cli import G_MPS2
+from railquake_cli.files import save_figure
 
 
 def plot_run(
@@ -72,4 +73,4 @@ def plot_run(
     if body.shape[1] <= 8:
         ax.legend(loc="upper right", ncol=4, fontsize="small")
     fig.suptitle(title)
-    fig.savefig(path, dpi=120)
+    save_figure(fig, path, dpi=120)  # beside the file, renamed into place

@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from railquake_cli.files import write_all_atomically, write_atomically, write_error
 from railquake_cli.results.schema import FORMAT_NAME, RECORD_FIELDS, STATE_NAMES
 
 if TYPE_CHECKING:
@@ -281,19 +282,6 @@ def to_dataset(res: StudyResults) -> xr.Dataset:
     return xr.Dataset(data_vars=data, coords=coords, attrs=attrs)
 
 
-def _replace_atomically(path: Path, write: Any) -> Path:
-    """Write through ``write(tmp_path)`` to a file beside ``path``, then rename it over."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return path
-
-
 def write_netcdf(res: StudyResults, path: str | os.PathLike[str]) -> Path:
     """Write :func:`to_dataset` as netCDF-4 (``engine="h5netcdf"``); returns the path."""
     ds = to_dataset(res)
@@ -306,7 +294,7 @@ def write_netcdf(res: StudyResults, path: str | os.PathLike[str]) -> Path:
     def write(tmp: Path) -> None:
         ds.to_netcdf(tmp, engine="h5netcdf", encoding=encoding)
 
-    return _replace_atomically(Path(path), write)
+    return write_atomically(Path(path), write)
 
 
 def measure_column(measure: str, unit: str) -> str:
@@ -324,7 +312,9 @@ def _cell(value: Any) -> Any:
     return value
 
 
-def _write_rows(path: Path, header: Sequence[str], rows: Any) -> Path:
+def _rows_writer(header: Sequence[str], rows: Any) -> Any:
+    """A ``write(tmp)`` of a CSV file of ``header`` and ``rows`` (for write_all_atomically)."""
+
     def write(tmp: Path) -> None:
         with open(tmp, "w", newline="", encoding="utf-8") as fh:
             writer = csv.writer(fh, lineterminator="\n")
@@ -332,7 +322,7 @@ def _write_rows(path: Path, header: Sequence[str], rows: Any) -> Path:
             for row in rows:
                 writer.writerow([_cell(v) for v in row])
 
-    return _replace_atomically(path, write)
+    return write
 
 
 def csv_files(res: StudyResults) -> tuple[str, ...]:
@@ -348,7 +338,10 @@ def write_csv(res: StudyResults, folder: str | os.PathLike[str]) -> list[Path]:
     into ``folder`` (created if needed; a ``realizations.csv`` already there is removed when
     the study has none); returns the paths. Columns: docs/results-format.md."""
     out = Path(folder)
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise write_error(out, exc) from None
     names = _state_names()
     ids = res.record_ids
     mcols = [measure_column(m, res.units.get(m, "")) for m in res.measures]
@@ -389,7 +382,7 @@ def write_csv(res: StudyResults, folder: str | os.PathLike[str]) -> list[Path]:
                         res.messages.get((i, j, k), ""),
                     ]
 
-    written = [_write_rows(out / CASES_CSV, header, case_rows())]
+    files: list[tuple[Path, Any]] = [(out / CASES_CSV, _rows_writer(header, case_rows()))]
 
     cols = _record_columns(res)
     rec_header = ["record", *cols]
@@ -407,7 +400,7 @@ def write_csv(res: StudyResults, folder: str | os.PathLike[str]) -> list[Path]:
                 *(record_cell(values, integer, i) for values, _, integer in cols.values()),
             ]
 
-    written.append(_write_rows(out / RECORDS_CSV, rec_header, record_rows()))
+    files.append((out / RECORDS_CSV, _rows_writer(rec_header, record_rows())))
 
     lim, st, meas, chosen = (
         res.realization_limit_pga_g,
@@ -444,7 +437,9 @@ def write_csv(res: StudyResults, folder: str | os.PathLike[str]) -> list[Path]:
                                 *meas[i, j, k, r, :],
                             ]
 
-        written.append(_write_rows(out / REALIZATIONS_CSV, r_header, realization_rows()))
-    elif (out / REALIZATIONS_CSV).exists():
+        files.append((out / REALIZATIONS_CSV, _rows_writer(r_header, realization_rows())))
+    # all written beside their names, then renamed into place together (files.py)
+    written = write_all_atomically(files)
+    if len(files) == 2 and (out / REALIZATIONS_CSV).exists():
         (out / REALIZATIONS_CSV).unlink()  # another study's: the folder holds this one only
     return written

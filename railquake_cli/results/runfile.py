@@ -12,19 +12,21 @@ secondary suspension), ``ground_accel_mps2``.
 from __future__ import annotations
 
 import os
+from pathlib import Path
 from typing import Any
 
 import h5py
 import numpy as np
 
 from railquake_cli import __version__
-from railquake_cli.errors import ResultsError
+from railquake_cli.files import write_atomically
 
 
 def write_run(path: str | os.PathLike[str], result: Any, meta: dict[str, Any]) -> None:
     """Write a :class:`~railquake_cli.model.run.RunResult` and its case description."""
-    try:
-        with h5py.File(path, "w") as f:
+
+    def write(tmp: Path) -> None:
+        with h5py.File(tmp, "w") as f:
             f.attrs["format"] = "railquake-run"
             f.attrs["rq_version"] = __version__
             for key in (
@@ -55,5 +57,5 @@ def write_run(path: str | os.PathLike[str], result: Any, meta: dict[str, Any]) -
                 from railquake_cli.model.run import wheel_name
 
                 g.attrs["wheels"] = [wheel_name(i) for i in range(n_wheels)]
-    except OSError as exc:
-        raise ResultsError(f"{path}: cannot write the run file ({exc})") from None
+
+    write_atomically(path, write)  # beside the target, renamed into place

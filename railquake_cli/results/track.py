@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from railquake_cli.errors import ResultsError
+from railquake_cli.files import write_all_atomically
 
 if TYPE_CHECKING:
     from railquake_cli.records import SeriesKind
@@ -65,7 +66,7 @@ def export_track_record(
     import numpy as np
 
     from railquake_cli import G_MPS2
-    from railquake_cli.records import write_at2, write_peer_series
+    from railquake_cli.records import peer_series_text
     from railquake_cli.results.schema import CASE_DONE, STATE_NAMES
 
     i, j, k = res.case_index(record_id, speed_kmh, period_s)
@@ -91,8 +92,10 @@ def export_track_record(
         f"record {record_id}, {speed_kmh:g} km/h, T1 {period_s:g} s, "
         f"limit PGA {res.limit_pga_g[i, j, k]:.6g} g"
     )
-    path = write_at2(output, accel / G_MPS2, dt, title=title)
-    written = {"acceleration": str(path)}
+    texts = [
+        (Path(output), peer_series_text(accel / G_MPS2, dt, "acceleration", title, str(output)))
+    ]
+    written = {"acceleration": str(output)}
     targets: tuple[tuple[str | Path | None, SeriesKind, Any], ...] = (
         (velocity_out, "velocity", vel),
         (displacement_out, "displacement", disp),
@@ -103,7 +106,14 @@ def export_track_record(
         if not bool(np.all(np.isfinite(values))):
             raise ResultsError(f"{res.path}: case {record_id} holds no track {kind}")
         title_k = title.replace("lateral acceleration", f"lateral {kind}", 1)
-        written[kind] = str(write_peer_series(target, values * 100.0, dt, kind, title=title_k))
+        texts.append(
+            (Path(target), peer_series_text(values * 100.0, dt, kind, title_k, str(target)))
+        )
+        written[kind] = str(target)
+    # every file written beside its name first, then all renamed into place: a failure (a full
+    # disk) leaves each existing file as it was
+    write_all_atomically([(p, _text_writer(text)) for p, text in texts])
+    path = Path(output)
     return TrackExport(
         path=path,
         files=written,
@@ -115,3 +125,12 @@ def export_track_record(
         max_qp_at_limit=float(res.max_qp_at_limit[i, j, k]),
         measures={m: float(res.measure_values[i, j, k, q]) for q, m in enumerate(res.measures)},
     )
+
+
+def _text_writer(text: str) -> Any:
+    data = text.encode("utf-8")
+
+    def write(tmp: Path) -> None:
+        tmp.write_bytes(data)
+
+    return write

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import datetime as _dt
 import json
-import os
 import platform
 import socket
 import sys
@@ -26,6 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from railquake_cli.errors import ResultsError
+from railquake_cli.files import beside
 from railquake_cli.results.reader import (
     check_states,
     check_writable,
@@ -155,49 +155,48 @@ class ResultsWriter:
         shape = (len(records), len(speeds_kmh), len(periods_s))
         if min(shape) < 1:
             raise ResultsError(f"{path}: a study needs at least one record, speed and period")
-        tmp = path.with_name(f"{path.name}.tmp-{os.getpid()}")
         pga = (
             np.full(len(records), np.nan)
             if record_pga_g is None
             else np.asarray(record_pga_g, dtype=np.float64)
         )
         columns = _record_columns(records)
-        with h5py.File(tmp, "w", libver="latest", locking=False) as f:
-            f.attrs["format"] = FORMAT_NAME
-            f.attrs["format_version"] = FORMAT_VERSION
-            f.attrs["name"] = name
-            f.attrs["config_sha256"] = config_sha256
-            f.attrs["config_canonical"] = config_canonical
-            f.attrs["study_yaml"] = config_text
-            if measure_definition is not None:
-                f.attrs["measure_definition"] = json.dumps(dict(measure_definition), sort_keys=True)
-            if train_preset is not None:
-                f.attrs["train_preset"] = json.dumps(dict(train_preset), sort_keys=True)
-            f.attrs["created_at"] = _now()
-            for key, value in _versions().items():
-                f.attrs[key] = value
-            f.attrs["host"] = socket.gethostname()
-            f.attrs["command_line"] = safe_text(
-                command_line if command_line is not None else _argv()
-            )
-            # mutable mirrors of the latest session, fixed size so they are modified in place
-            f.attrs.create("status", np.bytes_("partial"), dtype="S16")
-            f.attrs.create("started_at", np.bytes_(_now()), dtype="S32")
-            f.attrs.create("ended_at", np.bytes_(""), dtype="S32")
-            _create_layout(
-                f,
-                columns,
-                pga,
-                np.asarray(speeds_kmh, dtype=np.float64),
-                np.asarray(periods_s, dtype=np.float64),
-                list(measure_names),
-                [measure_units[m] for m in measure_names],
-                max_evaluations,
-                realizations,
-            )
-        _fsync_path(tmp)
-        os.replace(tmp, path)
-        _fsync_dir(path.parent)
+        with beside(path) as (tmp,):  # written beside, renamed into place (files.py)
+            with h5py.File(tmp, "w", libver="latest", locking=False) as f:
+                f.attrs["format"] = FORMAT_NAME
+                f.attrs["format_version"] = FORMAT_VERSION
+                f.attrs["name"] = name
+                f.attrs["config_sha256"] = config_sha256
+                f.attrs["config_canonical"] = config_canonical
+                f.attrs["study_yaml"] = config_text
+                if measure_definition is not None:
+                    f.attrs["measure_definition"] = json.dumps(
+                        dict(measure_definition), sort_keys=True
+                    )
+                if train_preset is not None:
+                    f.attrs["train_preset"] = json.dumps(dict(train_preset), sort_keys=True)
+                f.attrs["created_at"] = _now()
+                for key, value in _versions().items():
+                    f.attrs[key] = value
+                f.attrs["host"] = socket.gethostname()
+                f.attrs["command_line"] = safe_text(
+                    command_line if command_line is not None else _argv()
+                )
+                # mutable mirrors of the latest session, fixed size so they are modified in place
+                f.attrs.create("status", np.bytes_("partial"), dtype="S16")
+                f.attrs.create("started_at", np.bytes_(_now()), dtype="S32")
+                f.attrs.create("ended_at", np.bytes_(""), dtype="S32")
+                _create_layout(
+                    f,
+                    columns,
+                    pga,
+                    np.asarray(speeds_kmh, dtype=np.float64),
+                    np.asarray(periods_s, dtype=np.float64),
+                    list(measure_names),
+                    [measure_units[m] for m in measure_names],
+                    max_evaluations,
+                    realizations,
+                )
         return cls._open_swmr(path, command_line, workers, backend)
 
     @classmethod
@@ -605,7 +604,6 @@ def _rebuild(path: Path) -> None:
     Only cases whose ``state`` says finished are copied (a case being written at the kill may
     have some of its datasets written and its state still pending: it is dropped, to be rerun).
     """
-    tmp = path.with_name(f"{path.name}.tmp-{os.getpid()}")
     import contextlib
     import errno
     import io
@@ -621,13 +619,10 @@ def _rebuild(path: Path) -> None:
     sys.unraisablehook = _quiet_h5_dealloc(previous_hook)
     noise = io.StringIO()  # h5py prints the failures of freeing objects on a full disk
     try:
-        with contextlib.redirect_stderr(noise):
-            _rebuild_into(path, tmp)
+        with contextlib.redirect_stderr(noise), beside(path) as (tmp,):
+            _rebuild_into(path, tmp)  # beside the file, renamed over it when complete
     finally:
         sys.unraisablehook = previous_hook
-    _fsync_path(tmp)
-    os.replace(tmp, path)
-    _fsync_dir(path.parent)
 
 
 def _quiet_h5_dealloc(previous: Any) -> Any:
@@ -729,24 +724,3 @@ def _rebuild_into(path: Path, tmp: Path) -> None:
 
 def _argv() -> str:
     return " ".join(sys.argv)
-
-
-def _fsync_path(path: Path) -> None:
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
-
-
-def _fsync_dir(path: Path) -> None:
-    try:
-        fd = os.open(path, os.O_RDONLY)
-    except OSError:  # pragma: no cover
-        return
-    try:
-        os.fsync(fd)
-    except OSError:  # pragma: no cover
-        pass
-    finally:
-        os.close(fd)

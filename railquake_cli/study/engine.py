@@ -11,9 +11,11 @@ content does not depend on completion order) and flushes it.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import datetime as _dt
 import math
+import os
 import time
 import traceback
 from collections.abc import Callable, Iterator
@@ -25,7 +27,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from railquake_cli import G_MPS2
-from railquake_cli.errors import ConfigError, ParameterError, RecordError, RunFailure
+from railquake_cli.errors import (
+    ConfigError,
+    InputError,
+    ParameterError,
+    RailquakeError,
+    RecordError,
+    RunFailure,
+)
+from railquake_cli.files import TEMP_MARK, check_can_create, is_disk_full, write_error
 from railquake_cli.measures.conditioning import Conditioning, condition_motion, resample_factor
 from railquake_cli.results import (
     CASE_CENSORED,
@@ -550,9 +560,14 @@ def run_study(
     if range_warning is not None and sink is not None:
         sink.note(f"warning: {range_warning}")
     t_start = time.monotonic()
-    with OutputLock(out):
-        for stale in out.parent.glob(f"{out.name}.tmp-*"):  # left by a killed run; ours now
-            stale.unlink(missing_ok=True)
+    with OutputLock(out) as lock:
+        if options.fresh or not out.exists():  # a new file will be made: the folder must allow it
+            check_can_create(out.parent, out)
+        # temporaries beside the file left by a killed run (and by older rq: NAME.tmp-PID): ours now
+        for pattern in (f".{out.name}{TEMP_MARK}*", f"{out.name}.tmp-*"):
+            for stale in out.parent.glob(pattern):
+                with contextlib.suppress(OSError):
+                    stale.unlink()
         backup: Path | None = None
         resume = out.exists() and not options.fresh
         if resume:
@@ -580,12 +595,20 @@ def run_study(
             if out.exists() and options.fresh:
                 stamp = _dt.datetime.now().strftime("%Y%m%dT%H%M%S")
                 backup = out.with_name(f"{out.name}.bak-{stamp}")
-                out.rename(backup)
+                try:
+                    out.rename(backup)
+                except OSError as exc:
+                    raise write_error(out, exc, kept=True) from None
             workers = backend.n_dask_workers if backend.name == "dask" else options.workers
             try:
                 writer = _open_writer(resume, out, study, records, options, workers, backend.name)
             except (OSError, RuntimeError) as exc:
                 raise write_failure(out, exc, _cases_in_file(out), study.n_cases) from None
+            try:
+                lock.cover(out)  # the file as opened (a rebuild or a new file is a new inode)
+            except BaseException:
+                writer.abandon()  # another run writes this file under another name
+                raise
             n_safe = 0
             try:
                 states = writer.states()
@@ -710,24 +733,32 @@ def _cases_in_file(path: Path) -> int:
         return 0
 
 
-def write_failure(path: Path, exc: BaseException, safe: int, total: int) -> RunFailure:
+def write_failure(path: Path, exc: BaseException, safe: int, total: int) -> RailquakeError:
     """One line for a results file that could not be written: a full disk says so and how many
-    cases are safe in the file (the next ``rq run`` resumes from them)."""
-    import errno
+    cases are safe in the file (the next ``rq run`` resumes from them), exit 1; a folder or file
+    the user must change (read-only, no permission) exit 2 (``railquake_cli.files``)."""
     import shutil
 
+    from railquake_cli.files import PATH_ERRNOS, error_errno
+
     text = str(exc)
-    full = getattr(exc, "errno", None) == errno.ENOSPC or "No space left" in text
-    full = full or "errno = 28" in text
-    if not full:
+    full = is_disk_full(exc)
+    if not full and error_errno(exc) is None:
         try:
             full = shutil.disk_usage(path.parent).free < 1 << 20
         except OSError:
             pass
+    failure: RailquakeError
     if full:
         failure = RunFailure(
             f"{path}: no space left on device ({safe} of {total} cases are safe in the file); "
             "free space and rerun to resume"
+        )
+    elif error_errno(exc) in PATH_ERRNOS:
+        code = error_errno(exc)
+        failure = InputError(
+            f"{path}: cannot write there ({os.strerror(code or 0)}; {safe} of {total} cases are "
+            "safe in the file); write elsewhere with -o, or make it writable and rerun to resume"
         )
     else:
         first = text.splitlines()[0] if text else type(exc).__name__
@@ -737,7 +768,7 @@ def write_failure(path: Path, exc: BaseException, safe: int, total: int) -> RunF
         )
     # HDF5 keeps a file whose close failed open and would flush it again at interpreter exit,
     # which crashes (SIGSEGV) on the same full disk: the CLI ends the process without that
-    failure.hdf5_unclosed = True  # type: ignore[attr-defined]
+    setattr(failure, "hdf5_unclosed", True)  # noqa: B010
     return failure
 
 

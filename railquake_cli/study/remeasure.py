@@ -20,7 +20,6 @@ import dataclasses
 import datetime as _dt
 import hashlib
 import json
-import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,6 +29,7 @@ import numpy as np
 import yaml
 
 from railquake_cli.errors import InputError, ParameterError, ResultsError
+from railquake_cli.files import write_atomically, write_error
 from railquake_cli.study.config import MEASURE_DEFINITION_KEYS
 
 REMEASURE_KEYS = MEASURE_DEFINITION_KEYS + (
@@ -212,13 +212,17 @@ def remeasure(
     src_sha = file_sha256(source)
     changed = {k: v for k, v in settings}
     canonical = _new_canonical(res.config_canonical, measures_identity(config), options)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f"{out.name}.tmp-{os.getpid()}")
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise write_error(out, exc) from None
     import shutil
 
-    shutil.copyfile(source, tmp)
-    try:
-        n_cases, n_real = _rewrite(tmp, source, res, options, definition, workers, progress)
+    counts: list[tuple[int, int]] = []
+
+    def write(tmp: Path) -> None:
+        shutil.copyfile(source, tmp)
+        counts.append(_rewrite(tmp, source, res, options, definition, workers, progress))
         _stamp(
             tmp,
             study_doc,
@@ -232,16 +236,11 @@ def remeasure(
                 "at": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
             },
         )
-        try:
-            os.link(tmp, out)  # fails if out appeared meanwhile: never replaced
-        except FileExistsError:
-            raise InputError(f"{out}: exists; rq remeasure never writes over a file") from None
-        except OSError:
-            if out.exists():
-                raise InputError(f"{out}: exists; rq remeasure never writes over a file") from None
-            os.replace(tmp, out)
-    finally:
-        tmp.unlink(missing_ok=True)
+
+    # written beside it, then linked into place only if the name is still free: a file that
+    # appeared meanwhile is never replaced (InputError "exists; rq never writes over it")
+    write_atomically(out, write, exclusive=True)
+    n_cases, n_real = counts[0]
     return RemeasureSummary(
         source=source,
         out=out,

@@ -28,6 +28,7 @@ import yaml
 from numpy.typing import NDArray
 
 from railquake_cli.errors import InputError
+from railquake_cli.files import write_text_atomically
 from railquake_cli.records.synthetic import (
     FREQ_BOUNDS_HZ,
     INPUT_KINDS,
@@ -246,10 +247,11 @@ def write_threshold_inputs(spec: ThresholdSpec, folder: Path, template: Path | N
         write_synthetic_at2(folder / f"{x.record_id}.AT2", x.accel_g(), x.dt_s, x.title)
     study = folder / STUDY_FILE
     try:
-        if not (study.is_file() and study.read_text(encoding="utf-8") == text):
-            study.write_text(text, encoding="utf-8")
-    except OSError as exc:
-        raise InputError(f"{study}: cannot write the study file ({exc})") from None
+        same = study.is_file() and study.read_text(encoding="utf-8") == text
+    except (OSError, UnicodeDecodeError):
+        same = False
+    if not same:
+        write_text_atomically(study, text)  # beside the file, renamed into place
     return study
 
 

@@ -95,7 +95,7 @@ def write_error(path: PathLike, exc: BaseException, kept: bool = False) -> Railq
 def _mode_for(target: Path) -> int:
     """The permission bits the new file gets: the replaced file's, else the umask's default."""
     try:
-        return os.stat(target).st_mode & 0o7777
+        return os.stat(target).st_mode & 0o777
     except OSError:
         mask = os.umask(0)
         os.umask(mask)

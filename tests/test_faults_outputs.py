@@ -63,9 +63,9 @@ def studied(tmp_path_factory) -> Path:
 STUDIED = ["--record", "RSN953_a", "--speed", "300", "--period", "0.7"]
 
 
-def _study(tmp_path: Path, periods: str = "[0.7]") -> Path:
+def _study(tmp_path: Path) -> Path:
     study = tmp_path / "s.yaml"
-    study.write_text(STUDY.replace("periods_s: [0.7]", f"periods_s: {periods}"), encoding="utf-8")
+    study.write_text(STUDY, encoding="utf-8")
     return study
 
 
@@ -180,7 +180,7 @@ case(
 
 
 def test_a_hard_link_does_not_bypass_the_lock(runner, small, tmp_path):
-    study = _study(tmp_path, "[0.7, 0.9]")
+    study = _study(tmp_path)
     out = tmp_path / "c.h5"
     # a real run writing c.h5, caught (stopped) while it holds the file
     first = subprocess.Popen(
@@ -205,7 +205,7 @@ def test_a_hard_link_does_not_bypass_the_lock(runner, small, tmp_path):
         os.kill(first.pid, signal.SIGCONT)
         first.wait(timeout=300)
     assert first.returncode == 0, first.stderr.read() if first.stderr else b""
-    assert read_results(out).count(CASE_DONE) == 2
+    assert read_results(out).count(CASE_DONE) == 1
     # a file being resumed (its inode locked from the start) under a second name
     live = tmp_path / "live.h5"
     live.write_bytes(small.read_bytes())
@@ -307,8 +307,9 @@ def test_a_read_only_folder_is_one_line_exit_2(runner, small, tmp_path, monkeypa
 case(
     "disk-full-run-start",
     "fault",
-    "the disk is full when `rq run` creates its lock or its results file (before any case)",
-    "exit 1, nothing left behind",
+    "the disk is full when `rq run` creates its lock or its results file (before any case), "
+    "or under its `--log`",
+    "exit 1, nothing left behind (the log: a warning, the run goes on)",
 )
 
 
@@ -330,3 +331,9 @@ def test_a_full_disk_at_the_start_of_a_run_is_one_line(runner, tmp_path, monkeyp
     monkeypatch.undo()
     invoke(runner, ["run", study, "-o", out, "-q"], 0)  # space freed: it runs
     assert read_results(out).count(CASE_DONE) == 1
+    # a log on a full disk (/dev/full: every write is ENOSPC) stops the log, not the run
+    if os.path.exists("/dev/full"):
+        logged = tmp_path / "logged.h5"
+        result = invoke(runner, ["run", study, "-o", logged, "-q", "--log", "/dev/full"], 0)
+        assert "rq: warning: --log /dev/full: cannot write to it" in result.stderr
+        assert read_results(logged).count(CASE_DONE) == 1

@@ -105,7 +105,7 @@ def synthetic(tmp_path_factory):
                 state=state,
                 limit_pga_g=1.25 if has_limit else float("nan"),
                 max_qp_at_limit=float(rng.uniform(0.1, 0.8)) if has_limit else float("nan"),
-                measures={m: float(rng.normal()) for m in measures} if has_limit else {},
+                measures={m: float(abs(rng.normal())) for m in measures} if has_limit else {},
                 history=hist,
                 n_evaluations=4,
                 wall_s=0.5,

@@ -56,7 +56,7 @@ def _case(seed: int, state: int = CASE_DONE, n_acc: int = 500) -> CaseResult:
         state=state,
         limit_pga_g=float(rng.uniform(0.05, 0.5)),
         max_qp_at_limit=float(rng.uniform(0.1, 0.8)),
-        measures={m: float(rng.normal()) for m in MEASURES},
+        measures={m: float(abs(rng.normal())) for m in MEASURES},
         track_accel_mps2=rng.normal(size=n_acc),
         track_dt_s=0.01,
         history=hist,

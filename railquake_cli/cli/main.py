@@ -113,6 +113,7 @@ def _register_all() -> None:
         threshold_cmd,
         track_cmd,
         train_cmd,
+        verify_cmd,
     )
 
     for module in (
@@ -130,6 +131,7 @@ def _register_all() -> None:
         remeasure_cmd,
         train_cmd,
         threshold_cmd,
+        verify_cmd,
     ):
         module.register(cli)
     _examples_last(cli)

@@ -369,6 +369,14 @@ def status_command(results: str, as_json: bool) -> None:
         ["train", _train_text(data)],
         ["measures defined by", MeasureDefinition.from_dict(data["measure_definition"]).describe()],
     ]
+    if data["cases_damaged_values"]:
+        rows.append(
+            [
+                "damaged values",
+                f"{data['cases_damaged_values']} case(s) (see `rq verify {results}`; every "
+                "command that reduces them refuses the file)",
+            ]
+        )
     derived = data["derived_from"]
     if derived:
         changed = ", ".join(f"{k}={v}" for k, v in (derived.get("set") or {}).items())

@@ -153,6 +153,19 @@ class Record:
         """Sample times ``i·dt``, i = 0 … npts−1 [s]."""
         return np.arange(self.meta.npts, dtype=np.float64) * self.meta.dt_s
 
+    @property
+    def content_sha256(self) -> str:
+        """sha256 (hex) of the record's samples as loaded: its sample interval and its
+        accelerations, as float64 little-endian bytes. The same for every source (AT2, CSV,
+        bundled sets): what a study computes from; a results file stores it per record so a
+        resume notices a record whose content changed under the same name."""
+        import hashlib
+
+        h = hashlib.sha256(b"railquake-record-samples-1\0")
+        h.update(np.asarray([self.meta.dt_s], dtype="<f8").tobytes())
+        h.update(np.ascontiguousarray(self.accel_g, dtype="<f8").tobytes())
+        return h.hexdigest()
+
     def scaled(self, factor: float) -> Record:
         """A copy with every sample multiplied by ``factor`` (metadata unchanged)."""
         return Record(self.meta, self.accel_g * float(factor))

@@ -377,8 +377,10 @@ def status_data(path: str | Path) -> dict[str, Any]:
     from railquake_cli import __version__
     from railquake_cli.results import STATE_NAMES, read_results
     from railquake_cli.results.lock import is_locked
+    from railquake_cli.results.reader import value_problems
 
-    res = read_results(path)
+    res = read_results(path, check_values=False)  # status counts; damaged values are counted
+    damaged = sorted({p.index for p in value_problems(res)})
     train = res.train_preset
     counts = {s: res.count(s) for s in STATE_NAMES}
     finished = res.state != CASE_PENDING
@@ -427,6 +429,7 @@ def status_data(path: str | Path) -> dict[str, Any]:
         "version": res.rq_version,
         "realizations": res.realizations,
         "limit_modes": _limit_modes(res),
+        "cases_damaged_values": len(damaged),
         "reader_version": __version__,
         "created_at": res.created_at,
         "sessions": len(res.sessions),

@@ -16,17 +16,23 @@ from numpy.typing import NDArray
 
 from railquake_cli.errors import ResultsError
 from railquake_cli.results.schema import (
+    CASE_CENSORED,
+    CASE_DONE,
     CASE_PENDING,
+    DIGEST_ATTR,
     FORMAT_NAME,
     FORMAT_VERSION,
+    NON_NEGATIVE_MEASURES_NAN_ALLOWED,
     REALIZATION_TRACK_COMPONENTS,
     RECORD_FIELDS,
+    RECORD_SHA256,
     REQUIRED_RECORD_FIELDS,
     SESSION_DTYPE,
     STATE_NAMES,
     TRACK_DATASETS,
     TRACK_REL_DATASETS,
     Session,
+    array_sha256,
     decode_text,
 )
 
@@ -86,6 +92,9 @@ class StudyResults:
     provenance: dict[str, Any] | None = None
     """Where a derived file came from (``rq remeasure``: source file, its checksum, the keys
     changed); None for a file ``rq run`` wrote."""
+    record_sha256: tuple[str, ...] | None = None
+    """Each record's content hash (``Record.content_sha256``) as the run that created the file
+    stored it; None for a file written before hashes were stored."""
 
     @property
     def measure_definition(self) -> Any:
@@ -181,9 +190,13 @@ class StudyResults:
             )
         with open_read(self.path) as f:
             cases = f["cases"]
-            n = int(cases["track_npts"][i, j, k])
-            dt = float(cases["track_dt_s"][i, j, k])
-            out = [np.asarray(cases[name][i, j, k, :n], dtype=np.float64) for name in names]
+            n = int(read_dataset(self.path, cases["track_npts"], (i, j, k)))
+            dt = float(read_dataset(self.path, cases["track_dt_s"], (i, j, k)))
+            out = [
+                np.asarray(read_dataset(self.path, cases[name], (i, j, k, slice(0, n))))
+                for name in names
+            ]
+        out = [np.asarray(a, dtype=np.float64) for a in out]
         return out[0], out[1], out[2], dt
 
     def realization_track(self, i: int, j: int, k: int) -> tuple[NDArray[np.float64], float]:
@@ -201,9 +214,10 @@ class StudyResults:
             names = [decode_text(c) for c in ds.attrs["components"]]
             if tuple(names) != REALIZATION_TRACK_COMPONENTS:
                 raise ResultsError(f"{self.path}: cases/realization_track components {names}")
-            n = int(cases["track_npts"][i, j, k])
-            dt = float(cases["track_dt_s"][i, j, k])
-            return np.asarray(ds[i, j, k, :, :, :n], dtype=np.float64), dt
+            n = int(read_dataset(self.path, cases["track_npts"], (i, j, k)))
+            dt = float(read_dataset(self.path, cases["track_dt_s"], (i, j, k)))
+            block = read_dataset(self.path, ds, (i, j, k, slice(None), slice(None), slice(0, n)))
+            return np.asarray(block, dtype=np.float64), dt
 
     def track_accel(self, i: int, j: int, k: int) -> tuple[NDArray[np.float64], float]:
         """The limit-state track-surface lateral absolute acceleration of case (i, j, k).
@@ -215,16 +229,20 @@ class StudyResults:
         """
         with open_read(self.path) as f:
             cases = f["cases"]
-            n = int(cases["track_npts"][i, j, k])
-            dt = float(cases["track_dt_s"][i, j, k])
-            accel = np.asarray(cases["track_accel_mps2"][i, j, k, :n], dtype=np.float64)
+            n = int(read_dataset(self.path, cases["track_npts"], (i, j, k)))
+            dt = float(read_dataset(self.path, cases["track_dt_s"], (i, j, k)))
+            accel = np.asarray(
+                read_dataset(self.path, cases["track_accel_mps2"], (i, j, k, slice(0, n))),
+                dtype=np.float64,
+            )
         return accel, dt
 
     def history(self, i: int, j: int, k: int) -> NDArray[np.float64]:
         """The search history of case (i, j, k): (n, 3) amplitude [g], max Q/P, unsafe (0/1)."""
         with open_read(self.path) as f:
-            n = int(f["cases"]["n_evaluations"][i, j, k])
-            return np.asarray(f["cases"]["history"][i, j, k, :n, :], dtype=np.float64)
+            n = int(read_dataset(self.path, f["cases"]["n_evaluations"], (i, j, k)))
+            block = read_dataset(self.path, f["cases"]["history"], (i, j, k, slice(0, n)))
+            return np.asarray(block, dtype=np.float64)
 
     def to_xarray(self) -> Any:
         """The results as a labelled ``xarray.Dataset`` (record × speed × period × measure);
@@ -397,19 +415,25 @@ class open_read:
             self.file.close()
 
 
-def read_results(path: Path | str) -> StudyResults:
+def read_results(path: Path | str, check_values: bool = True) -> StudyResults:
     """Read a results file written by ``rq run`` (complete, partial or interrupted).
+
+    Every array read is checked (fletcher32 checksums, the digests of ``axes/`` and
+    ``records/``), and with ``check_values`` (the default) the stored values are too
+    (:func:`value_problems`: no ±inf, no negative measure or limit, no NaN where a finished case
+    has a number): a file holding such values is refused rather than averaged. ``rq verify``
+    reads with ``check_values=False`` and reports every problem instead.
 
     Raises
     ------
     ResultsError
         Naming the file, when it is missing, not HDF5, not a railquake results file, of an
-        unknown format version, or corrupt.
+        unknown format version, damaged (naming the array) or corrupt.
     """
     path = Path(path)
     with open_read(path) as f:
         try:
-            return _read(path, f)
+            res = _read(path, f)
         except ResultsError:
             raise
         except (KeyError, OSError, ValueError, TypeError, IndexError, RuntimeError) as exc:
@@ -418,6 +442,9 @@ def read_results(path: Path | str) -> StudyResults:
                 f"{path}: corrupt or incomplete railquake results file ({type(exc).__name__}: "
                 f"{str(exc).splitlines()[0] if str(exc) else ''})"
             ) from None
+    if check_values:
+        check_values_of(res)
+    return res
 
 
 def _read(path: Path, f: Any) -> StudyResults:
@@ -444,6 +471,7 @@ def _read(path: Path, f: Any) -> StudyResults:
             f"{path}: results format version {version}, this rq reads versions "
             f"{', '.join(str(v) for v in READABLE_VERSIONS)}{hint}"
         )
+    check_digests(path, f)
     axes = f["axes"]
     measures = tuple(decode_text(m) for m in axes["measure"][:])
     units_list = [decode_text(u) for u in axes["measure"].attrs["units"]]
@@ -479,15 +507,22 @@ def _read(path: Path, f: Any) -> StudyResults:
     pga = np.asarray(rec["pga_g"][:], dtype=np.float64)
 
     cases = f["cases"]
-    state = np.asarray(cases["state"][...], dtype=np.int8)
-    raw_msgs = cases["message"][...]
+
+    def get(name: str) -> Any:
+        return read_dataset(path, cases[name])
+
+    def maybe(name: str, dtype: Any) -> Any:
+        return np.asarray(get(name), dtype=dtype) if name in cases else None
+
+    state = np.asarray(get("state"), dtype=np.int8)
+    raw_msgs = get("message")
     messages: dict[tuple[int, int, int], str] = {}
     for idx in zip(*np.nonzero(raw_msgs != b""), strict=True):
         key = (int(idx[0]), int(idx[1]), int(idx[2]))
         messages[key] = decode_text(raw_msgs[key])
 
     session_list = []
-    for row in f["provenance"]["sessions"][...]:
+    for row in read_dataset(path, f["provenance"]["sessions"]):
         fields_: dict[str, Any] = {
             name: int(row[name]) if name == "workers" else decode_text(row[name])
             for name in SESSION_DTYPE.names or ()
@@ -511,11 +546,11 @@ def _read(path: Path, f: Any) -> StudyResults:
         measures=measures,
         units=units,
         state=state,
-        limit_pga_g=np.asarray(cases["limit_pga_g"][...], dtype=np.float64),
-        max_qp_at_limit=np.asarray(cases["max_qp_at_limit"][...], dtype=np.float64),
-        measure_values=np.asarray(cases["measures"][...], dtype=np.float64),
-        n_evaluations=np.asarray(cases["n_evaluations"][...], dtype=np.int16),
-        wall_s=np.asarray(cases["wall_s"][...], dtype=np.float64),
+        limit_pga_g=np.asarray(get("limit_pga_g"), dtype=np.float64),
+        max_qp_at_limit=np.asarray(get("max_qp_at_limit"), dtype=np.float64),
+        measure_values=np.asarray(get("measures"), dtype=np.float64),
+        n_evaluations=np.asarray(get("n_evaluations"), dtype=np.int16),
+        wall_s=np.asarray(get("wall_s"), dtype=np.float64),
         messages=messages,
         config_sha256=decode_text(f.attrs["config_sha256"]),
         config_canonical=decode_text(f.attrs.get("config_canonical", "")),
@@ -527,35 +562,20 @@ def _read(path: Path, f: Any) -> StudyResults:
         format_version=version,
         realizations=int(f.attrs.get("realizations", 1)),
         limit_mode=(
-            np.vectorize(lambda b: decode_text(b).strip("\x00"), otypes=[str])(
-                cases["limit_mode"][...]
-            )
+            np.vectorize(lambda b: decode_text(b).strip("\x00"), otypes=[str])(get("limit_mode"))
             if "limit_mode" in cases
             else None
         ),
-        realization_limit_pga_g=(
-            np.asarray(cases["realization_limit_pga_g"][...], dtype=np.float64)
-            if "realization_limit_pga_g" in cases
-            else None
-        ),
-        realization_state=(
-            np.asarray(cases["realization_state"][...], dtype=np.int8)
-            if "realization_state" in cases
-            else None
-        ),
-        realization_measures=(
-            np.asarray(cases["realization_measures"][...], dtype=np.float64)
-            if "realization_measures" in cases
-            else None
-        ),
-        realization_chosen=(
-            np.asarray(cases["realization_chosen"][...], dtype=np.int8)
-            if "realization_chosen" in cases
-            else None
-        ),
+        realization_limit_pga_g=maybe("realization_limit_pga_g", np.float64),
+        realization_state=maybe("realization_state", np.int8),
+        realization_measures=maybe("realization_measures", np.float64),
+        realization_chosen=maybe("realization_chosen", np.int8),
         measure_definition_doc=_json_attr(f, "measure_definition"),
         provenance=_json_attr(f, "derived_from"),
         train_preset_doc=_json_attr(f, "train_preset"),
+        record_sha256=(
+            tuple(decode_text(v) for v in rec[RECORD_SHA256][:]) if RECORD_SHA256 in rec else None
+        ),
     )
 
 
@@ -596,6 +616,11 @@ def read_header(path: Path | str) -> dict[str, Any]:
             "config_canonical": decode_text(f.attrs.get("config_canonical", "")),
             "format_version": version,
             "rq_version": decode_text(f.attrs.get("rq_version", "")),
+            "record_sha256": (
+                [decode_text(v) for v in read_dataset(path, f["records"][RECORD_SHA256])]
+                if "records" in f and RECORD_SHA256 in f["records"]
+                else None
+            ),
         }
 
 
@@ -632,3 +657,177 @@ def check_states(path: Path | str, state: NDArray[np.int8]) -> None:
             f"{', '.join(f'{c} {n}' for c, n in STATE_NAMES.items())}): the file is damaged; "
             "rerun the study with `rq run --fresh`"
         )
+
+
+# -- integrity: damaged arrays and damaged values (docs/results-format.md, "Integrity") -------
+
+
+def damage_reason(ds: Any) -> str:
+    """Why a read of dataset ``ds`` failed: its fletcher32 checksum, or, in a file written
+    before checksums, its compression (zlib's own check)."""
+    if getattr(ds, "fletcher32", False):
+        return "checksum mismatch"
+    if getattr(ds, "compression", None):
+        return "a compressed chunk does not decompress"
+    return "unreadable"
+
+
+def damaged_error(path: Path | str, name: str, why: str) -> ResultsError:
+    """The one-line error for damaged data in array ``name`` of results file ``path``."""
+    return ResultsError(
+        f"{path}: damaged data in {name} ({why}); the file is damaged: `rq verify {path}` "
+        "lists what is, restore it from a copy or rerun the study with `rq run --fresh`"
+    )
+
+
+def read_dataset(path: Path | str, ds: Any, sel: Any = ()) -> Any:
+    """``ds[sel]`` (everything when ``sel`` is empty), with a damaged chunk (a failed fletcher32
+    checksum, a chunk that does not decompress) turned into a ResultsError naming the file and
+    the array: ``OUT.h5: damaged data in cases/measures (checksum mismatch); ...``."""
+    try:
+        return ds[sel] if sel != () else ds[()]
+    except (OSError, RuntimeError):
+        raise damaged_error(path, ds.name.lstrip("/"), damage_reason(ds)) from None
+
+
+def digest_problems(f: Any) -> list[str]:
+    """The arrays written once at creation (``axes/*``, ``records/*``) whose contents no longer
+    match their stored sha256 (or cannot be read): their names. Arrays without a stored digest
+    (files from before digests) are not checked."""
+    bad: list[str] = []
+    for group in ("axes", "records"):
+        try:
+            names = list(f[group]) if group in f else []
+        except (OSError, RuntimeError, KeyError, ValueError):
+            bad.append(group)
+            continue
+        for name in names:
+            try:
+                ds = f[group][name]
+                if DIGEST_ATTR not in ds.attrs:
+                    continue
+                ok = array_sha256(ds[()]) == decode_text(ds.attrs[DIGEST_ATTR])
+            except (OSError, RuntimeError, KeyError, ValueError, TypeError, AttributeError):
+                ok = False
+            if not ok:
+                bad.append(f"{group}/{name}")
+    return bad
+
+
+def check_digests(path: Path | str, f: Any) -> None:
+    """ResultsError naming the first array of ``axes/`` or ``records/`` whose contents do not
+    match its stored digest (:func:`digest_problems`)."""
+    bad = digest_problems(f)
+    if bad:
+        raise damaged_error(path, bad[0], "checksum mismatch")
+
+
+@dataclass(frozen=True)
+class ValueProblem:
+    """A stored value no computation may use: ``index`` (i, j, k) of the case, ``array`` (as in
+    the file: ``cases/measures``), ``what`` (``PA = -inf``) and the case's state."""
+
+    index: tuple[int, int, int]
+    array: str
+    what: str
+    state: int
+
+
+def _bad(values: NDArray[np.float64], finished: NDArray[np.bool_], nan_ok: bool) -> Any:
+    bad = np.isinf(values) | (values < 0)
+    if not nan_ok:
+        bad |= np.isnan(values) & finished
+    return bad
+
+
+def value_problems(res: StudyResults, limit: int | None = None) -> list[ValueProblem]:
+    """The stored values of ``res`` that are damage, not results (docs/results-format.md,
+    "Integrity"): ±inf anywhere, a negative measure, limit or max Q/P (none can be negative),
+    and NaN where a case must have a number: the limit of a done or censored case, the measures
+    of a done case (``PD_rel``/``PV_rel`` excepted: a file may not know the relative motion).
+    The same for every realization (K > 1) by its own state. At most ``limit`` problems (None:
+    all)."""
+    out: list[ValueProblem] = []
+    state = res.state
+    finished = np.isin(state, (CASE_DONE, CASE_CENSORED))
+    done = state == CASE_DONE
+
+    def add(mask: Any, array: str, describe: Any) -> bool:
+        for idx in zip(*np.nonzero(mask), strict=True):
+            ijk = (int(idx[0]), int(idx[1]), int(idx[2]))
+            out.append(ValueProblem(ijk, array, describe(idx), int(state[ijk])))
+            if limit is not None and len(out) >= limit:
+                return True
+        return False
+
+    def num(x: float) -> str:
+        return f"{x:g}"
+
+    if add(
+        _bad(res.limit_pga_g, finished, nan_ok=False),
+        "cases/limit_pga_g",
+        lambda idx: f"limit_pga_g = {num(res.limit_pga_g[tuple(idx)])}",
+    ):
+        return out
+    if add(
+        _bad(res.max_qp_at_limit, finished, nan_ok=True),
+        "cases/max_qp_at_limit",
+        lambda idx: f"max_qp_at_limit = {num(res.max_qp_at_limit[tuple(idx)])}",
+    ):
+        return out
+    nan_ok = np.array([m in NON_NEGATIVE_MEASURES_NAN_ALLOWED for m in res.measures])
+    mv = res.measure_values
+    meas_bad = np.isinf(mv) | (mv < 0) | (np.isnan(mv) & done[..., None] & ~nan_ok)
+    if add(
+        meas_bad,
+        "cases/measures",
+        lambda idx: f"{res.measures[int(idx[3])]} = {num(mv[tuple(idx)])}",
+    ):
+        return out
+    if res.realization_state is not None and res.realization_limit_pga_g is not None:
+        rfin = np.isin(res.realization_state, (CASE_DONE, CASE_CENSORED))
+        rdone = res.realization_state == CASE_DONE
+        rl = res.realization_limit_pga_g
+        if add(
+            _bad(rl, rfin, nan_ok=False),
+            "cases/realization_limit_pga_g",
+            lambda idx: f"realization {int(idx[3])}: limit_pga_g = {num(rl[tuple(idx)])}",
+        ):
+            return out
+        rm = res.realization_measures
+        if rm is not None and rm.shape[-1] == len(res.measures):
+            rbad = np.isinf(rm) | (rm < 0) | (np.isnan(rm) & rdone[..., None] & ~nan_ok)
+            add(
+                rbad,
+                "cases/realization_measures",
+                lambda idx: (
+                    f"realization {int(idx[3])}: {res.measures[int(idx[4])]} = "
+                    f"{num(rm[tuple(idx)])}"
+                ),
+            )
+    return out
+
+
+def describe_case(res: StudyResults, index: tuple[int, int, int]) -> str:
+    """``record RSN953_a, speed 300 km/h, period 0.7 s`` of case ``index``."""
+    i, j, k = index
+    return (
+        f"record {res.records[i].id}, speed {res.speeds_kmh[j]:g} km/h, period "
+        f"{res.periods_s[k]:g} s"
+    )
+
+
+def check_values_of(res: StudyResults) -> None:
+    """ResultsError naming the first damaged stored value of ``res`` (:func:`value_problems`)
+    and how many there are: such values are refused, never averaged into a result."""
+    problems = value_problems(res)
+    if not problems:
+        return
+    p = problems[0]
+    more = f" and {len(problems) - 1} more" if len(problems) > 1 else ""
+    raise ResultsError(
+        f"{res.path}: damaged value in {p.array}: {p.what} ({describe_case(res, p.index)}, "
+        f"{STATE_NAMES.get(p.state, p.state)}){more}; a limit or measure is finite and >= 0: "
+        f"`rq verify {res.path}` lists them; restore the file from a copy or rerun the study "
+        "with `rq run --fresh`"
+    )

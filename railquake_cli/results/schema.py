@@ -209,3 +209,35 @@ def as_stored(x: NDArray[np.float64]) -> NDArray[np.float64]:
     """The values as the results file stores them (float32), back in float64: the study measures
     exactly what it stores, so `rq track` → `rq check` reproduces the measures."""
     return np.asarray(np.asarray(x, dtype=np.float32), dtype=np.float64)
+
+
+# -- integrity (docs/results-format.md, "Integrity") ------------------------------------------
+
+RECORD_SHA256 = "content_sha256"
+"""``records/content_sha256``: each record's :attr:`Record.content_sha256` (absent in files
+written before it was stored)."""
+
+DIGEST_ATTR = "sha256"
+"""The attribute holding :func:`array_sha256` of a dataset written once at creation (``axes/*``,
+``records/*``: arrays HDF5's fletcher32 filter cannot cover, variable-length strings)."""
+
+NON_NEGATIVE_MEASURES_NAN_ALLOWED = ("PD_rel", "PV_rel")
+"""Measures a finished case may lack (NaN): those of the motion relative to the ground, which a
+file may not know."""
+
+
+def array_sha256(values: Any) -> str:
+    """sha256 (hex) of an array's contents as read back: numbers as little-endian bytes of
+    their dtype, strings (bytes or str) as their UTF-8 bytes each preceded by its length."""
+    import hashlib
+
+    arr = np.asarray(values)
+    h = hashlib.sha256(f"{arr.shape}".encode())
+    if arr.dtype.kind in "OSU":
+        for v in arr.ravel():
+            raw = bytes(v) if isinstance(v, bytes | np.bytes_) else str(v).encode("utf-8")
+            h.update(len(raw).to_bytes(8, "little"))
+            h.update(raw)
+    else:
+        h.update(np.ascontiguousarray(arr, dtype=arr.dtype.newbyteorder("<")).tobytes())
+    return h.hexdigest()

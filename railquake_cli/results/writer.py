@@ -27,25 +27,30 @@ from numpy.typing import NDArray
 
 from railquake_cli.errors import ResultsError
 from railquake_cli.results.reader import (
+    check_digests,
     check_states,
     check_writable,
     open_h5_read,
+    read_dataset,
     read_header,
 )
 from railquake_cli.results.schema import (
     CASE_PENDING,
+    DIGEST_ATTR,
     FORMAT_NAME,
     FORMAT_VERSION,
     HISTORY_COLUMNS,
     MESSAGE_BYTES,
     REALIZATION_TRACK_COMPONENTS,
     RECORD_FIELDS,
+    RECORD_SHA256,
     SESSION_DTYPE,
     STATE_NAMES,
     TRACK_CHUNK,
     TRACK_DATASETS,
     TRACK_REL_DATASETS,
     CaseResult,
+    array_sha256,
     decode_text,
     encode_fixed,
     safe_text,
@@ -121,6 +126,7 @@ class ResultsWriter:
         realizations: int = 1,
         measure_definition: Mapping[str, Any] | None = None,
         train_preset: Mapping[str, Any] | None = None,
+        record_sha256: Sequence[str] | None = None,
     ) -> ResultsWriter:
         """Create a new results file at ``path`` (replacing one there) with every dataset.
 
@@ -148,6 +154,9 @@ class ResultsWriter:
             The train's provenance (``study.config.train_provenance``: the preset, the fields the
             study overrides, its running range and the warning when the speeds exceed it), as
             JSON in the ``train_preset`` attribute (None: not stored).
+        record_sha256
+            Each record's content hash (``Record.content_sha256``), stored as
+            ``records/content_sha256`` so a resume can tell a changed record (None: not stored).
         """
         import h5py
 
@@ -162,6 +171,10 @@ class ResultsWriter:
             else np.asarray(record_pga_g, dtype=np.float64)
         )
         columns = _record_columns(records)
+        if record_sha256 is not None:
+            if len(record_sha256) != len(records):
+                raise ValueError("record_sha256: one hash per record expected")
+            columns[RECORD_SHA256] = np.array(list(record_sha256), dtype=h5py.string_dtype())
         with h5py.File(tmp, "w", libver="latest", locking=False) as f:
             f.attrs["format"] = FORMAT_NAME
             f.attrs["format_version"] = FORMAT_VERSION
@@ -254,6 +267,10 @@ class ResultsWriter:
         path = Path(path)
         check_writable(path, read_header(path))  # ResultsError if not ours, or another format
         with open_h5_read(path) as f:
+            check_digests(path, f)  # damaged axes or records are not copied into a rebuild
+            for name in CASE_DATASETS + REALIZATION_DATASETS:  # chunks a new case shares
+                if name in f["cases"]:
+                    read_dataset(path, f["cases"][name])  # damaged: one line, nothing written
             check_states(path, np.asarray(f["cases"]["state"][...]))
             derived = f.attrs.get("derived_from")
         if derived is not None:
@@ -461,9 +478,18 @@ def _create_layout(
     for fname, _kind in RECORD_FIELDS:
         ds = recs.create_dataset(fname, data=columns[fname])
         ds.dims[0].attach_scale(rec_scale)
+    if RECORD_SHA256 in columns:
+        ds = recs.create_dataset(RECORD_SHA256, data=columns[RECORD_SHA256])
+        ds.attrs["long_name"] = "sha256 of the record's samples as loaded (dt_s, then accel_g)"
+        ds.dims[0].attach_scale(rec_scale)
     ds = recs.create_dataset("pga_g", data=np.asarray(pga, dtype=np.float64))
     ds.attrs["units"] = "g"
     ds.dims[0].attach_scale(rec_scale)
+    # arrays written once, some of variable-length strings (which HDF5 filters cannot take):
+    # each carries the sha256 of its contents; the case arrays below carry fletcher32 checksums
+    for group in (axes, recs):
+        for ds in group.values():
+            ds.attrs[DIGEST_ATTR] = array_sha256(ds[...])
     for fname, unit in (
         ("dt_s", "s"),
         ("magnitude", "1"),
@@ -487,6 +513,7 @@ def _create_layout(
             compression="gzip",
             compression_opts=4,
             shuffle=True,
+            fletcher32=True,
         )
         for axis in range(3):
             ds.dims[axis].attach_scale(scales[axis])
@@ -534,6 +561,7 @@ def _create_layout(
             compression="gzip",
             compression_opts=4,
             shuffle=True,
+            fletcher32=True,
         )
         for axis in range(3):
             ta.dims[axis].attach_scale(scales[axis])
@@ -565,6 +593,7 @@ def _create_layout(
             compression="gzip",
             compression_opts=4,
             shuffle=True,
+            fletcher32=True,
         )
         rt.attrs["components"] = np.array(REALIZATION_TRACK_COMPONENTS, dtype=h5py.string_dtype())
         rt.attrs["long_name"] = (
@@ -572,7 +601,14 @@ def _create_layout(
             "track_* datasets hold the chosen realization's); the first track_npts samples valid"
         )
     prov = f.create_group("provenance")
-    prov.create_dataset("sessions", shape=(0,), maxshape=(None,), dtype=SESSION_DTYPE, chunks=(16,))
+    prov.create_dataset(
+        "sessions",
+        shape=(0,),
+        maxshape=(None,),
+        dtype=SESSION_DTYPE,
+        chunks=(16,),
+        fletcher32=True,
+    )
 
 
 CASE_DATASETS = (
@@ -658,6 +694,8 @@ def _rebuild_into(path: Path, tmp: Path) -> None:
                     dst.attrs.create(key, np.bytes_(encode_fixed(text, size)), dtype=f"S{size}")
                 axes, scases = src["axes"], src["cases"]
                 columns = {name: src["records"][name][:] for name, _ in RECORD_FIELDS}
+                if RECORD_SHA256 in src["records"]:
+                    columns[RECORD_SHA256] = src["records"][RECORD_SHA256][:]
                 _create_layout(
                     dst,
                     columns,

@@ -16,7 +16,7 @@ import datetime as _dt
 import math
 import time
 import traceback
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -573,6 +573,8 @@ def run_study(
                     "study, or use --fresh to start over (the old file is kept as a backup)"
                 )
         records = load_records(study)
+        if resume:
+            check_record_contents(out, header["record_sha256"], study, records, sink)
         tasks = build_tasks(study, records)
         with open_backend(
             options.backend, options.workers, options.scheduler, options.connect_timeout_s
@@ -699,7 +701,39 @@ def _open_writer(
         realizations=study.config.search.realizations,
         measure_definition=(study.measure_definition or MeasureDefinition()).as_dict(),
         train_preset=train_provenance(study),
+        record_sha256=[rec.content_sha256 for rec in records],
     )
+
+
+def check_record_contents(
+    out: Path,
+    stored: Sequence[str] | None,
+    study: Study,
+    records: Sequence[Any],
+    sink: ProgressSink | None = None,
+) -> None:
+    """Refuse (ConfigError, exit 2) to resume ``out`` when a record's content differs from the
+    one its finished cases were computed from (``records/content_sha256``, the sha256 of the
+    samples as loaded): the same name no longer means the same record. A file written before
+    hashes were stored resumes with a note (its records cannot be checked)."""
+    if stored is None:
+        if sink is not None:
+            sink.note(
+                f"note: {out} holds no record content hashes (written before rq stored them): "
+                "the records' contents are not checked against its finished cases"
+            )
+        return
+    for n, rec in enumerate(records):
+        old = stored[n] if n < len(stored) else "(none)"
+        new = rec.content_sha256
+        if old != new:
+            r = study.records[n]
+            raise ConfigError(
+                f"{out}: record {r.meta.id} ({rec.meta.path or r.source}) changed since the "
+                f"file's cases were computed from it (content sha256 {old[:12]}… in the file, "
+                f"{new[:12]}… now); resume needs the same records: restore the record, or use "
+                "--fresh to start over (the old file is kept as a backup)"
+            )
 
 
 def _cases_in_file(path: Path) -> int:

@@ -276,20 +276,27 @@ def _case_job(
 ) -> tuple[tuple[int, int, int], Any, Any]:
     """The measures of one case (and of each of its realizations) from the stored motion."""
     from railquake_cli.measures.definition import STORED_MEASURES, limit_state_measures
-    from railquake_cli.results.reader import open_h5_read
+    from railquake_cli.results.reader import open_h5_read, read_dataset
     from railquake_cli.results.schema import REALIZATION_TRACK_COMPONENTS
 
     i, j, k = idx
     with open_h5_read(Path(path)) as f:
         cases = f["cases"]
-        n = int(cases["track_npts"][i, j, k])
-        dt = float(cases["track_dt_s"][i, j, k])
+
+        def get(name: str, sel: tuple[Any, ...]) -> Any:  # a damaged chunk: one line, exit 2
+            return read_dataset(path, cases[name], sel)
+
+        n = int(get("track_npts", (i, j, k)))
+        dt = float(get("track_dt_s", (i, j, k)))
         motion = [
-            np.asarray(cases[name][i, j, k, :n], dtype=np.float64)
+            np.asarray(get(name, (i, j, k, slice(0, n))), dtype=np.float64)
             for name in REALIZATION_TRACK_COMPONENTS  # the six histories, in that order
         ]
         rt = (
-            np.asarray(cases["realization_track"][i, j, k, :, :, :n], dtype=np.float64)
+            np.asarray(
+                get("realization_track", (i, j, k, slice(None), slice(None), slice(0, n))),
+                dtype=np.float64,
+            )
             if realizations
             else None
         )

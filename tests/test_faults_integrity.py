@@ -225,7 +225,7 @@ case(
     "stored-values-damaged",
     "results file",
     "stored measures or limits of +inf, -inf, NaN or below zero, to `rq limits` / `rq check` "
-    "/ `rq rank` / `rq verify`",
+    "/ `rq rank` / `rq report` / `rq verify`",
     "exit 2",
 )
 
@@ -254,6 +254,10 @@ def test_non_finite_stored_values_are_refused(runner, finished, tmp_path, damage
     check = ["check", rec, "--period", "0.7", "--speed", "200", "--results", path]
     one_line_error(invoke(runner, check, 2), str(path), "damaged value", array)
     one_line_error(invoke(runner, ["rank", path, "--bootstrap", "0"], 2), array)
+    if damage == "measure+inf":  # the report reduces the same arrays through the same reader
+        report = tmp_path / "r.html"
+        one_line_error(invoke(runner, ["report", path, "-o", report], 2), array)
+        assert not report.exists()
     doc = json.loads(invoke(runner, ["verify", path, "--json"], 2).stdout)
     assert doc["cases_damaged"] == 1 and doc["file_problems"] == []
     (bad,) = [c for c in doc["cases"] if c["status"] == "damaged"]

@@ -36,5 +36,16 @@ class RunFailure(RailquakeError):
     """A computation failed (diverged, did not converge). CLI exit code 1."""
 
 
+class RunDiverged(RunFailure):
+    """A run diverged: a train displacement passed ``solver.divergence_m`` from its static state,
+    or became NaN (``time_s``: the record time [s] it happened at; ``pga_g``: the run's amplitude
+    [g]). A limit search counts it as unsafe or fails the case (``search.on_diverged``)."""
+
+    def __init__(self, message: str, time_s: float = float("nan"), pga_g: float = float("nan")):
+        super().__init__(message)
+        self.time_s = time_s
+        self.pga_g = pga_g
+
+
 class LockHeld(RailquakeError):
     """Another ``rq run`` holds the lock on the output file. CLI exit code 75."""

@@ -344,7 +344,10 @@ def test_train_stability_sees_hunting_where_the_eigenvalues_say_it_must(runner):
 def test_the_example_naming_crh2_liu2021_gives_the_committed_limits_bit_for_bit(tmp_path):
     """The example study (configs/example.yaml, 48 cases) with ``train.preset: crh2-liu2021``
     written in: the same identity and, bit for bit, the limits and stored measures that rq wrote
-    before presets existed (tests/data/example-limits-84889d1.json)."""
+    before presets existed (tests/data/example-limits-84889d1.json). The study runs with the
+    default ``search.on_diverged: unsafe`` (no run of the example diverges, so the limits are
+    those of the rq that failed a diverged run's case); with ``on_diverged: fail``, the behaviour
+    of that rq, written in, the identity is the reference's."""
     import hashlib
 
     from railquake_cli.results import read_results
@@ -353,9 +356,17 @@ def test_the_example_naming_crh2_liu2021_gives_the_committed_limits_bit_for_bit(
 
     ref = json.loads((ROOT / "tests" / "data" / "example-limits-84889d1.json").read_text())
     study = tmp_path / "example.yaml"
-    study.write_text(_with_train(EXAMPLE, "  preset: crh2-liu2021\n"))
+    text = _with_train(EXAMPLE, "  preset: crh2-liu2021\n")
+    assert "  on_safe_at_bound: censor\n" in text
+    study.write_text(
+        text.replace(
+            "  on_safe_at_bound: censor\n", "  on_safe_at_bound: censor\n  on_diverged: fail\n"
+        )
+    )
+    assert load_study(study).sha256 == ref["config_sha256"]
+    study.write_text(text)
     s = load_study(study)
-    assert s.sha256 == ref["config_sha256"]
+    assert s.config.search.on_diverged == "unsafe"
     out = tmp_path / "example.h5"
     run_study(s, out, RunOptions(workers=2))
     r = read_results(out)
@@ -365,6 +376,7 @@ def test_the_example_naming_crh2_liu2021_gives_the_committed_limits_bit_for_bit(
     assert got == ref["limit_pga_g"]
     digest = hashlib.sha256(np.ascontiguousarray(r.measure_values).tobytes()).hexdigest()
     assert digest == ref["measure_values_sha256"]
+    assert "diverged" not in set(r.limit_mode.ravel().tolist())  # no run of it diverges
 
 
 def test_every_presets_running_range_follows_from_the_committed_quiet_bridge_runs():

@@ -27,6 +27,8 @@ from railquake_cli.cli.output import (
 from railquake_cli.report.check import CONDITIONS, check_track_record
 from railquake_cli.report.documents import (
     interpolation_note,
+    limits_diverged,
+    limits_diverged_notes,
     limits_document,
     limits_selection,
     reduce_results,
@@ -87,6 +89,9 @@ def limits_command(
     note = interpolation_note(at, red.limits.periods_s)
     for message in limits_missing(period_s, picked):
         warn(message)
+    if not as_json:  # the JSON document carries them as diverged_limits
+        for message in limits_diverged_notes(limits_diverged(res, at, picked)):
+            info(f"note: {message}")
     if as_json:
         print_json(limits_document(res, red, period_s, name, origin, at, picked))
     elif as_csv:

@@ -40,7 +40,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from railquake_cli import G_MPS2
-from railquake_cli.errors import ParameterError, RunFailure
+from railquake_cli.errors import ParameterError, RunDiverged
 from railquake_cli.model import integrator
 from railquake_cli.model.bridge import BridgeModel, build_bridge, spans_needed
 from railquake_cli.model.contact import contact_vector
@@ -587,9 +587,11 @@ class PreparedCase:
         wall = time.perf_counter() - t_start
         if stats[integrator.S_DIVERGED] > 0:
             t_fail = self.window_s[0] + (stats[integrator.S_STEPS] - self.preroll_steps) * self.dt_s
-            raise RunFailure(
+            raise RunDiverged(
                 f"run diverged at record time {t_fail:.3f} s "
-                f"(a displacement exceeded {sol.divergence_m} m or became NaN) at pga {pga_g} g"
+                f"(a displacement exceeded {sol.divergence_m} m or became NaN) at pga {pga_g} g",
+                time_s=float(t_fail),
+                pga_g=float(pga_g),
             )
         n_done = int(stats[integrator.S_SAMPLES])
         completed = int(stats[integrator.S_STEPS]) == self.n_steps and not (

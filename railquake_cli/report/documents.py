@@ -26,6 +26,7 @@ from railquake_cli.results import (
     CASE_FAILED,
     CASE_PENDING,
     CASE_UNSAFE_AT_ZERO,
+    LIMIT_MODE_DIVERGED,
 )
 from railquake_cli.study.stored import stored_study
 
@@ -328,6 +329,45 @@ def limits_selection(
     return name, origin, at, picked
 
 
+def limits_diverged(res: StudyResults, at: LimitsAtPeriod, picked: list[Any]) -> dict[float, Any]:
+    """Per speed of ``picked``: the records whose limit at the period (its studied neighbours
+    when interpolated) was bracketed by a diverged run (limit mode ``diverged``, a study run with
+    ``search.on_diverged: unsafe``), and whether the governing record is one of them:
+    ``{speed_kmh: {"records": [ID, ...], "governing": bool}}``, only speeds that have any."""
+    out: dict[float, Any] = {}
+    if res.limit_mode is None:
+        return out
+    periods = sorted({at.point.lower_index, at.point.upper_index})
+    for s in picked:
+        j = int(np.flatnonzero(np.isclose(res.speeds_kmh, s.governing_speed_kmh))[0])
+        rows = sorted(
+            {
+                i
+                for k in periods
+                for i in range(len(res.records))
+                if res.state[i, j, k] == CASE_DONE
+                and str(res.limit_mode[i, j, k]) == LIMIT_MODE_DIVERGED
+            }
+        )
+        if rows:
+            out[s.speed_kmh] = {
+                "records": [res.records[i].id for i in rows],
+                "governing": any(r in rows for r in s.governing_records),
+            }
+    return out
+
+
+def limits_diverged_notes(diverged: dict[float, Any]) -> list[str]:
+    """``rq limits``' note for each speed of :func:`limits_diverged`."""
+    return [
+        f"at {v:g} km/h the limit of {len(d['records'])} record(s) "
+        f"({', '.join(d['records'][:3])}{' ...' if len(d['records']) > 3 else ''}) was "
+        "bracketed by a diverged run (limit mode diverged: counted as a derailment, "
+        f"search.on_diverged: unsafe){'; the governing record is one of them' if d['governing'] else ''}"
+        for v, d in diverged.items()
+    ]
+
+
 def limits_document(
     res: StudyResults,
     red: StudyReduction,
@@ -364,6 +404,7 @@ def limits_document(
             _key(s.speed_kmh): [res.records[r].id for r in s.governing_records] for s in picked
         },
         "bands": [_band_dict(b) for b in red.bands.bands],
+        "diverged_limits": {_key(v): d for v, d in limits_diverged(res, at, picked).items()},
         "results": str(res.path),
     }
     return jsonable(doc)

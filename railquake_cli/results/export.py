@@ -214,8 +214,8 @@ def to_dataset(res: StudyResults) -> xr.Dataset:
             _strings(res.limit_mode),
             {
                 "long_name": "how the criterion fired in the smallest unsafe run above the limit: "
-                "wheel_lift, flange_climb, lateral_force, unloading, wheelset_force; empty when "
-                "unknown",
+                "wheel_lift, flange_climb, lateral_force, unloading, wheelset_force, or diverged "
+                "(the run diverged, counted unsafe: search.on_diverged); empty when unknown",
             },
         )
     realization_arrays = (

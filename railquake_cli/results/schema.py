@@ -39,6 +39,18 @@ STATE_NAMES = {
     CASE_UNSAFE_AT_ZERO: "unsafe-at-zero",
 }
 
+LIMIT_MODE_DIVERGED = "diverged"
+"""The limit mode of a case whose smallest unsafe run diverged (``search.on_diverged: unsafe``)."""
+LIMIT_MODES = (
+    "wheel_lift",
+    "flange_climb",
+    "lateral_force",
+    "unloading",
+    "wheelset_force",
+    LIMIT_MODE_DIVERGED,
+)
+"""Every ``cases/limit_mode`` value but ``""`` (unknown: censored cases, files before modes)."""
+
 HISTORY_COLUMNS = ("pga_g", "max_qp", "unsafe")
 MESSAGE_BYTES = 512
 TRACK_CHUNK = 4096
@@ -137,7 +149,9 @@ class CaseResult:
     # (K, 6, n) every realization's track motion (REALIZATION_TRACK_COMPONENTS order)
     realization_track: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 6, 0)))
     # how the criterion fired just above the limit (the smallest unsafe run): "wheel_lift",
-    # "flange_climb", "lateral_force", "unloading" or "wheelset_force"; the wheel; record time [s]
+    # "flange_climb", "lateral_force", "unloading" or "wheelset_force"; or "diverged" (that run
+    # diverged and search.on_diverged counted it unsafe: no wheel, the divergence's time); the
+    # wheel; record time [s]
     limit_mode: str = ""
     limit_mode_wheel: str = ""
     limit_mode_time_s: float = float("nan")

@@ -512,7 +512,8 @@ def _create_layout(
     lm = make("limit_mode", "S16", b"", None)
     lm.attrs["long_name"] = (
         "how the criterion fired in the smallest unsafe run above the limit: wheel_lift, "
-        "flange_climb, lateral_force (Q/P), unloading (dP/P0), wheelset_force (H)"
+        "flange_climb, lateral_force (Q/P), unloading (dP/P0), wheelset_force (H), diverged (the "
+        "run diverged, counted unsafe: search.on_diverged)"
     )
     make("limit_mode_wheel", "S16", b"", None)
     make("limit_mode_time_s", np.float64, np.nan, "s")

@@ -150,6 +150,7 @@ class SearchConfig(_Strict):
     max_extensions: int = Field(default=2, ge=1, le=10)
     check_zero: bool = True
     relative_tolerance: float | None = Field(default=None, gt=0, lt=1)
+    on_diverged: Literal["unsafe", "fail"] = "unsafe"
     realizations: int = Field(default=1, ge=1, le=64)
     vary: list[Literal["irregularity", "entry_phase"]] = Field(
         default_factory=_default_vary, min_length=1
@@ -785,7 +786,7 @@ def canonical_json(
         "speeds_kmh": list(speeds),
         "periods_s": list(periods),
         "records": [f"{r.source}/{r.meta.id}" for r in records],
-        "search": config.search.model_dump(mode="json"),
+        "search": search_identity(config.search),
         "window": config.window.model_dump(mode="json", exclude={"preroll_s"}),
         "measures": measures_identity(config.measures),
         "measure_options": dataclasses.asdict(options),
@@ -797,6 +798,51 @@ def canonical_json(
     if solver.get("iteration") == "fixed_point":
         del solver["iteration"]
     return json.dumps(plain_json(doc), sort_keys=True, separators=(",", ":"), allow_nan=True)
+
+
+def search_identity(s: SearchConfig) -> dict[str, Any]:
+    """The ``search:`` section as the identity holds it: ``on_diverged`` only when it is
+    ``unsafe`` (a results file written before the key existed failed a diverged run's case, so
+    ``fail`` hashes as that file does)."""
+    doc = s.model_dump(mode="json")
+    if s.on_diverged == "fail":
+        doc.pop("on_diverged", None)
+    return doc
+
+
+def as_file_was_made(study: Study, file_canonical: str) -> Study | None:
+    """The study as a results file written before ``search.on_diverged`` existed was made: with
+    ``on_diverged: fail``, when the file's identity has no ``search.on_diverged`` and the study
+    leaves the key at its default (an explicit value is the study's own, and must match); None
+    otherwise. ``rq run`` resumes such a file with it (docs/config.md, ``search``)."""
+    try:
+        old = json.loads(file_canonical) if file_canonical else {}
+    except json.JSONDecodeError:
+        return None
+    search = old.get("search") if isinstance(old, dict) else None
+    if not isinstance(search, dict) or "on_diverged" in search:
+        return None
+    if "on_diverged" in study.config.search.model_fields_set or (
+        study.config.search.on_diverged == "fail"
+    ):
+        return None
+    config = study.config.model_copy(
+        update={"search": study.config.search.model_copy(update={"on_diverged": "fail"})}
+    )
+    canonical = canonical_json(
+        config,
+        study.records,
+        study.params,
+        study.measure_options,
+        study.speeds_kmh,
+        study.periods_s,
+    )
+    return dataclasses.replace(
+        study,
+        config=config,
+        canonical=canonical,
+        sha256=hashlib.sha256(canonical.encode("utf-8")).hexdigest(),
+    )
 
 
 def measures_identity(m: MeasuresConfig) -> dict[str, Any]:

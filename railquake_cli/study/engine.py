@@ -25,7 +25,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from railquake_cli import G_MPS2
-from railquake_cli.errors import ConfigError, ParameterError, RecordError, RunFailure
+from railquake_cli.errors import (
+    ConfigError,
+    ParameterError,
+    RecordError,
+    RunDiverged,
+    RunFailure,
+)
 from railquake_cli.measures.conditioning import Conditioning, condition_motion, resample_factor
 from railquake_cli.results import (
     CASE_CENSORED,
@@ -33,6 +39,7 @@ from railquake_cli.results import (
     CASE_FAILED,
     CASE_PENDING,
     CASE_UNSAFE_AT_ZERO,
+    LIMIT_MODE_DIVERGED,
     CaseResult,
     ResultsWriter,
     read_header,
@@ -215,16 +222,36 @@ def _run_one(task: CaseTask, k: int) -> CaseResult:
 
         case = task.prepare(k)
         nonconverged = [0, 0]
+        diverged: list[float] = []
+        count_diverged = task.settings.on_diverged == "unsafe"
+
+        def unsafe_diverged(pga_g: float, exc: RunDiverged) -> tuple[bool, float, Any]:
+            # search.on_diverged: unsafe — the car body left its suspension's range before the
+            # criterion fired: a derailment; the limit's mode is "diverged" when it brackets it
+            exceedances[float(pga_g)] = {
+                "mode": LIMIT_MODE_DIVERGED,
+                "wheel": "",
+                "time_s": exc.time_s,
+            }
+            diverged.append(float(pga_g))
+            return True, math.inf, None
 
         def evaluate(pga_g: float) -> tuple[bool, float, Any]:
             try:
                 run = case.run(pga_g, stop_on_exceed=task.stop_on_exceed)
-            except RunFailure:
+            except RunFailure as exc:
                 if task.stop_on_exceed:
+                    if count_diverged and isinstance(exc, RunDiverged):
+                        return unsafe_diverged(pga_g, exc)
                     raise
                 # run to the end (Illinois), the train left the track and the run diverged:
                 # the early-stopping run gives the verdict; its max Q/P is not the run's
-                run = case.run(pga_g, stop_on_exceed=True)
+                try:
+                    run = case.run(pga_g, stop_on_exceed=True)
+                except RunDiverged as again:
+                    if count_diverged:
+                        return unsafe_diverged(pga_g, again)
+                    raise
                 if not run.criterion_exceeded:
                     raise
                 exceedances[float(pga_g)] = run.exceedance
@@ -242,6 +269,11 @@ def _run_one(task: CaseTask, k: int) -> CaseResult:
         # upper end)
         mode = exceedances.get(float(outcome.bracket_g[1])) or {}
         history = outcome.history_array()
+        if diverged:
+            notes.append(
+                f"{len(diverged)} of {outcome.n_evaluations} runs diverged and counted as "
+                f"unsafe (search.on_diverged), the lowest at {min(diverged):g} g"
+            )
         if nonconverged[0]:
             notes.append(
                 f"{nonconverged[0]} integration steps did not converge in {nonconverged[1]} of "
@@ -250,6 +282,11 @@ def _run_one(task: CaseTask, k: int) -> CaseResult:
         if outcome.status == "unsafe_at_zero":
             zero = [e for e in outcome.history if e.pga_g == 0.0]
             qp0 = zero[-1].max_qp if zero else math.nan
+            what = (
+                "the run diverged with no earthquake (search.on_diverged: unsafe)"
+                if 0.0 in diverged
+                else f"criterion exceeded with no earthquake (max Q/P {qp0:.3g})"
+            )
             return CaseResult(
                 state=CASE_UNSAFE_AT_ZERO,
                 history=history,
@@ -257,8 +294,8 @@ def _run_one(task: CaseTask, k: int) -> CaseResult:
                 wall_s=time.perf_counter() - t0,
                 message="; ".join(
                     [
-                        f"criterion exceeded with no earthquake (max Q/P {qp0:.3g}): the train, "
-                        "track irregularity or criterion is wrong for this speed",
+                        f"{what}: the train, track irregularity or criterion is wrong for this "
+                        "speed",
                         *notes,
                     ]
                 ),
@@ -392,6 +429,7 @@ def search_settings(study: Study) -> SearchSettings:
         check_zero=s.check_zero,
         qp_limit=qp if qp is not None else 0.8,
         relative_tolerance=s.relative_tolerance,
+        on_diverged=s.on_diverged,
     )
 
 
@@ -558,14 +596,35 @@ def run_study(
         if resume:
             header = read_header(out)
             check_writable(out, header)
+            made = None
+            if header["config_sha256"] != study.sha256:
+                from railquake_cli.study.config import as_file_was_made
+
+                made = as_file_was_made(study, header["config_canonical"])
+                if made is not None and header["config_sha256"] == made.sha256:
+                    study = made  # the file predates search.on_diverged: resume as it was made
+                    if sink is not None:
+                        sink.note(
+                            f"note: {out.name} was written before search.on_diverged existed: "
+                            "resumed with on_diverged: fail, as it was made (a diverged run "
+                            "fails its case)"
+                        )
             if header["config_sha256"] != study.sha256:
                 from railquake_cli.study.config import config_diff
 
-                changes = config_diff(header["config_canonical"], study.canonical)
+                # against the study as the file was made when it predates search.on_diverged and
+                # the study leaves the key out: the diff names only what the user changed
+                changes = config_diff(header["config_canonical"], (made or study).canonical)
                 if any(c.startswith("model.solver.iteration: (absent)") for c in changes):
                     changes.append(
                         "the file predates the modified-Newton force iteration: add "
                         "`solver: {iteration: fixed_point}` to the study to continue it"
+                    )
+                if any(c.startswith("search.on_diverged: (absent)") for c in changes):
+                    changes.append(
+                        "the file predates search.on_diverged (a diverged run failed its case): "
+                        "write `on_diverged: fail` under search (or leave the key out) to "
+                        "continue it"
                     )
                 raise ConfigError(
                     f"{out}: holds results of a different configuration of the study "

@@ -47,6 +47,9 @@ Evaluate = Callable[[float], tuple[bool, float, Any]]
 
 SearchStatus = Literal["done", "censored", "unsafe_at_zero"]
 
+ON_DIVERGED = ("unsafe", "fail")
+"""``search.on_diverged``'s values: a diverged run counts as unsafe, or fails the case."""
+
 _EDGE_FRACTION = 0.25  # Illinois: guesses in the outer quarters of a wide bracket are bisected
 _NEAR_END = 64.0  # ... unless the bracket is within 64 target widths (tuned, docs/performance.md)
 
@@ -64,6 +67,10 @@ class SearchSettings:
     extend_factor, max_extensions : how ``extend`` raises the bound
     check_zero : evaluate zero amplitude after the bound
     qp_limit : the derailment-coefficient limit f is measured from (Illinois only) [-]
+    on_diverged : ``"unsafe"`` or ``"fail"``: what the caller's ``evaluate`` does with a run that
+        diverged (a train displacement beyond ``solver.divergence_m``): report it unsafe (the
+        search goes down, as for an exceedance) or raise (the case fails). The search itself
+        only sees the verdicts.
     """
 
     method: str = "bisection"
@@ -75,10 +82,13 @@ class SearchSettings:
     check_zero: bool = True
     qp_limit: float = 0.8
     relative_tolerance: float | None = None
+    on_diverged: str = "unsafe"
 
     def __post_init__(self) -> None:
         if self.method not in ("bisection", "illinois"):
             raise ValueError(f"search method {self.method!r}: expected bisection or illinois")
+        if self.on_diverged not in ON_DIVERGED:
+            raise ValueError(f"on_diverged {self.on_diverged!r}: expected unsafe or fail")
         if self.on_safe_at_bound not in ("censor", "extend"):
             raise ValueError(f"on_safe_at_bound {self.on_safe_at_bound!r}: censor or extend")
         if not (isinstance(self.steps, int) and self.steps >= 1):

@@ -284,6 +284,7 @@ def run_command(
         workers=workers,
         backend=backend or ex.backend,
         scheduler=scheduler or ex.scheduler,
+        connect_timeout_s=ex.scheduler_timeout_s,
         fresh=fresh,
         retry_failed=retry_failed,
         max_time_s=max_time_s,

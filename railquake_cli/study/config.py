@@ -253,6 +253,7 @@ class ExecutionConfig(_Strict):
     workers: int = Field(default=1, ge=1, le=4096)
     backend: Literal["loky", "dask"] = "loky"
     scheduler: str | None = None
+    scheduler_timeout_s: float = Field(default=30.0, gt=0, le=3600)
     progress_every_cases: int = Field(default=10, ge=1)
     progress_every_s: float = Field(default=60.0, gt=0)
     max_cases: int = Field(default=DEFAULT_MAX_CASES, ge=1)

@@ -11,6 +11,7 @@ content does not depend on completion order) and flushes it.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import datetime as _dt
 import math
@@ -42,7 +43,7 @@ from railquake_cli.results.lock import OutputLock
 from railquake_cli.results.reader import check_writable
 from railquake_cli.results.schema import as_stored
 from railquake_cli.study.config import Study
-from railquake_cli.study.execution import open_backend
+from railquake_cli.study.execution import StoppedBeforeStart, open_backend
 from railquake_cli.study.progress import Progress, ProgressSink
 from railquake_cli.study.search import SearchSettings, find_limit
 
@@ -350,7 +351,9 @@ class RunSummary:
     status: str
     wall_s: float
     backup_path: Path | None = None
-    stopped: str | None = None  # "max-time" or "signal" when stopped early
+    stopped: str | None = None
+    """"max-time" or "signal" when stopped early; the status is then "partial", or "not
+    started" for a signal during the Dask scheduler check (nothing run, nothing written)."""
 
     @property
     def failed_in_file(self) -> int:
@@ -574,9 +577,23 @@ def run_study(
                 )
         records = load_records(study)
         tasks = build_tasks(study, records)
-        with open_backend(
-            options.backend, options.workers, options.scheduler, options.connect_timeout_s
-        ) as backend:
+        with contextlib.ExitStack() as stack:
+            try:
+                backend = stack.enter_context(
+                    open_backend(
+                        options.backend,
+                        options.workers,
+                        options.scheduler,
+                        options.connect_timeout_s,
+                        should_stop,
+                    )
+                )
+            except StoppedBeforeStart:  # SIGTERM during the scheduler check: nothing written
+                summary = _not_started(study, out, t_start)
+                if sink is not None:
+                    done = summary.finished_before
+                    sink.finish(Progress(study.n_cases, done, 0), _summary_text(summary))
+                return summary
             if out.exists() and options.fresh:
                 stamp = _dt.datetime.now().strftime("%Y%m%dT%H%M%S")
                 backup = out.with_name(f"{out.name}.bak-{stamp}")
@@ -658,6 +675,28 @@ def run_study(
     if sink is not None:
         sink.finish(progress, _summary_text(summary))
     return summary
+
+
+def _not_started(study: Study, out: Path, t_start: float) -> RunSummary:
+    """The summary of a run stopped by a signal before its backend was open (nothing run,
+    nothing written): the results file as it is, or every case pending where there is none."""
+    if out.exists():
+        res = read_results(out)
+        counts = {int(s): int(np.count_nonzero(res.state == s)) for s in np.unique(res.state)}
+        status = str(res.status)
+    else:
+        counts, status = {CASE_PENDING: study.n_cases}, "not started"
+    return RunSummary(
+        out_path=out,
+        cases_total=study.n_cases,
+        finished_before=study.n_cases - counts.get(CASE_PENDING, 0),
+        computed=0,
+        by_state={},
+        file_counts=counts,
+        status=status,
+        wall_s=time.monotonic() - t_start,
+        stopped="signal",
+    )
 
 
 def _open_writer(
@@ -748,6 +787,8 @@ def _summary_text(s: RunSummary) -> str:
     why = {"max-time": " (stopped at --max-time)", "signal": " (stopped by a signal)"}.get(
         s.stopped or "", ""
     )
+    if s.status == "not started":
+        return f"not started{why}: nothing computed, no results file written ({s.out_path})"
     return (
         f"{s.status}{why}: {s.computed} cases computed in {s.wall_s:.1f} s; file {s.out_path}: "
         f"{', '.join(parts)}"

@@ -122,7 +122,7 @@ def contact_newton_matrix(
 
 
 @numba.njit(cache=True)
-def _ramp(step: int, ramp_steps: int) -> float:
+def ramp_factor(step: int, ramp_steps: int) -> float:
     if step >= ramp_steps:
         return 1.0
     return 0.5 - 0.5 * math.cos(math.pi * step / ramp_steps)
@@ -597,7 +597,7 @@ def run_kernel_numba(
 
     for step in range(-1, n_steps):
         s1 = step + 1  # time index of the state being solved for
-        t_ramp = _ramp(s1, ramp_steps)
+        t_ramp = ramp_factor(s1, ramp_steps)
         ag1 = ag[s1]
         # wheelset positions, shape functions and irregularities at t+Δt (fixed in the step)
         s_lo = n_spans

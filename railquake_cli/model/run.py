@@ -558,15 +558,9 @@ class PreparedCase:
         kernel = (
             integrator.run_kernel_numba if sol.kernel == "numba" else integrator.run_kernel_numpy
         )
-        ag = self.ground_accel_mps2(pga_g)
-        vg = self._vg_unit * pga_g
-        dg = self._dg_unit * pga_g
-        sums = self._pre_sums.copy()
-        sums[:3] *= pga_g  # the weights (row 3) do not scale
-        hand = self.handoff_state(pga_g)
-        U0, V0 = self._train_on_moving_bridge(hand[0], hand[1])
+        ag, vg, dg, sums, hand, U0, V0 = self.run_inputs(pga_g)
         state_end = np.zeros((3, b.n_modes))
-        track_from = 1 if self._n_c > self._n_lo else 0
+        track_from = self.track_from
         t_start = time.perf_counter()
         stats = kernel(
             self.n_steps, self.dt_s, sol.theta, self.preroll_steps, self.ramp_steps,
@@ -585,6 +579,43 @@ class PreparedCase:
             ns, bool(histories), hq, hp, hdy, hbody, hstop,
         )  # fmt: skip
         wall = time.perf_counter() - t_start
+        hist = (hq, hp, hdy, hbody, hstop) if histories else None
+        return self.run_result(pga_g, stats, sums, state_end, wall, ag, hist)
+
+    @property
+    def track_from(self) -> int:
+        """The first coupled step whose track values enter the box sums (0 when the coupled run
+        starts the record, 1 when the bridge-alone part has added step 0 already)."""
+        return 1 if self._n_c > self._n_lo else 0
+
+    def run_inputs(self, pga_g: float) -> tuple[NDArray[np.float64], ...]:
+        """What one run at ``pga_g`` starts from: the ground acceleration, velocity and
+        displacement of the coupled steps, the track box sums so far (the bridge alone before the
+        coupled run), the bridge's hand-off state (q, q̇, q̈) and the train's initial state U0,
+        V0 (:meth:`run`; the batched kernel takes the same, :mod:`railquake_cli.model.batch`)."""
+        ag = self.ground_accel_mps2(pga_g)
+        vg = self._vg_unit * pga_g
+        dg = self._dg_unit * pga_g
+        sums = self._pre_sums.copy()
+        sums[:3] *= pga_g  # the weights (row 3) do not scale
+        hand = self.handoff_state(pga_g)
+        U0, V0 = self._train_on_moving_bridge(hand[0], hand[1])
+        return ag, vg, dg, sums, hand, U0, V0
+
+    def run_result(
+        self,
+        pga_g: float,
+        stats: NDArray[np.float64],
+        sums: NDArray[np.float64],
+        state_end: NDArray[np.float64],
+        wall: float,
+        ag: NDArray[np.float64],
+        hist_arrays: tuple[NDArray[np.float64], ...] | None = None,
+    ) -> RunResult:
+        """The :class:`RunResult` of a run from the kernel's stats, the track sums and the
+        bridge's final state (either kernel); raises :class:`RunFailure` when it diverged."""
+        sol = self.params.solver
+        histories = hist_arrays is not None
         if stats[integrator.S_DIVERGED] > 0:
             t_fail = self.window_s[0] + (stats[integrator.S_STEPS] - self.preroll_steps) * self.dt_s
             raise RunDiverged(
@@ -604,7 +635,8 @@ class PreparedCase:
         step_max = int(stats[integrator.S_STEP_MAX])
         t_max = self.window_s[0] + (step_max - self.preroll_steps) * self.dt_s
         hist: dict[str, NDArray[np.float64]] | None = None
-        if histories:
+        if hist_arrays is not None:
+            hq, hp, hdy, hbody, hstop = hist_arrays
             hist = {
                 "time_s": self.window_s[0]
                 + np.arange(n_done, dtype=np.float64) * (self.dt_s * self.sample_every),

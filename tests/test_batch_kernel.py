@@ -33,7 +33,10 @@ def _same_bits(a, b) -> bool:
     )
 
 
-def _agree(single, batched, rtol: float = TWIN_RTOL) -> None:
+def _agree(single, batched, rtol: float = TWIN_RTOL, state: bool = True) -> None:
+    """``state``: compare the bridge's final modal state too (the single-run kernel only: the
+    twin integrates every mode every step, the kernels only those the train or the observation
+    point can see, so the modes behind the train differ)."""
     assert batched.steps == single.steps > 0
     assert batched.criterion_exceeded == single.criterion_exceeded
     assert batched.stopped_early == single.stopped_early
@@ -45,8 +48,9 @@ def _agree(single, batched, rtol: float = TWIN_RTOL) -> None:
     scale = np.max(np.abs(single.track_sums[:3]), axis=1, keepdims=True)
     assert np.all(np.abs(batched.track_sums[:3] - single.track_sums[:3]) <= rtol * scale)
     np.testing.assert_array_equal(batched.track_sums[3], single.track_sums[3])  # the weights
-    scale_q = np.max(np.abs(single.bridge_state_end), axis=1, keepdims=True)
-    assert np.all(np.abs(batched.bridge_state_end - single.bridge_state_end) <= rtol * scale_q)
+    if state:
+        scale_q = np.max(np.abs(single.bridge_state_end), axis=1, keepdims=True)
+        assert np.all(np.abs(batched.bridge_state_end - single.bridge_state_end) <= rtol * scale_q)
     assert batched.track_accel_mps2.shape == single.track_accel_mps2.shape
     if single.exceedance is not None:
         assert batched.exceedance["mode"] == single.exceedance["mode"]
@@ -61,7 +65,7 @@ def test_every_lane_agrees_with_the_single_run_kernel_and_the_twin(case, stop_on
     batched = run_batch([(case, p) for p in pgas], stop_on_exceed=stop_on_exceed, lanes=4)
     for p, b in zip(pgas, batched, strict=True):
         _agree(case.run(p, stop_on_exceed=stop_on_exceed), b)
-        _agree(twin.run(p, stop_on_exceed=stop_on_exceed), b)
+        _agree(twin.run(p, stop_on_exceed=stop_on_exceed), b, state=False)
 
 
 def test_a_run_stopped_by_an_exceedance_agrees_and_frees_its_lane(case):
@@ -87,7 +91,7 @@ def test_a_runs_bits_do_not_depend_on_the_batch(case):
 def test_cases_that_share_the_train_and_bridge_share_a_batch(case):
     # another window of the same record: its own ground motion, run length and track offset,
     # the same vehicle and bridge objects (the caches), so one batch runs both
-    other = standard_case("numba", cars=3, window_duration_s=0.4)
+    other = standard_case("numba", cars=3, window_duration_s=0.5)
     assert batch_key(other) == batch_key(case) and other.n_steps != case.n_steps
     out = run_batch([(case, 0.3), (other, 0.3), (case, 0.2)], lanes=4)
     _agree(case.run(0.3), out[0])
@@ -103,7 +107,7 @@ def test_a_case_of_another_train_is_refused(case):
 
 
 def test_a_diverged_lane_is_a_run_failure_like_the_single_runs(case):
-    sol = dataclasses.replace(case.params.solver, divergence_m=1e-4)
+    sol = dataclasses.replace(case.params.solver, divergence_m=0.01)
     tight = standard_case("numba", cars=3, window_duration_s=0.6)
     tight.params = dataclasses.replace(tight.params, solver=sol)
     with pytest.raises(RunFailure):

@@ -181,8 +181,9 @@ class BatchRunner:
                 continue
             case, pga, token, n_tr = lane
             stats = self.stats[r].copy()
-            sums = np.ascontiguousarray(self.track[r, :, :n_tr])
-            state_end = np.ascontiguousarray(self.brg[r, :3])
+            # copies: the lane's arrays take the next run
+            sums = self.track[r, :, :n_tr].copy()
+            state_end = self.brg[r, :3].copy()
             ag = case.ground_accel_mps2(pga)
             try:
                 res: Any = case.run_result(pga, stats, sums, state_end, float(self._busy_s[r]), ag)

@@ -291,6 +291,8 @@ def advance_numba(  # noqa: PLR0912, PLR0913, PLR0915
     n_done = 0
 
     while True:
+        if n_done > 0:
+            return n_done
         # which lanes run this step
         n_busy = 0
         for r in range(R):
@@ -306,7 +308,7 @@ def advance_numba(  # noqa: PLR0912, PLR0913, PLR0915
             else:
                 ini[r] = False
             upd[r] = 1.0 if (busy[r] and not ini[r]) else 0.0
-        if n_busy == 0 or n_done > 0:
+        if n_busy == 0:
             return n_done
 
         # ---- per lane: wheelset positions, shape functions, irregularities, rows under it --

@@ -38,7 +38,14 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from railquake_cli.model.contact import CP_B0, CP_GAP, CP_LIFT, CP_P0, QP_LIFTED, wheelset_forces_batch
+from railquake_cli.model.contact import (
+    CP_B0,
+    CP_GAP,
+    CP_LIFT,
+    CP_P0,
+    QP_LIFTED,
+    wheelset_forces_batch,
+)
 from railquake_cli.model.integrator import (
     N_STATS,
     S_SAMPLES,
@@ -354,7 +361,9 @@ def advance_numba(  # noqa: PLR0912, PLR0913, PLR0915
                     for n in range(n_tors):
                         g_st[r, g, n] = sin_n[n] * tors_scale[n]
                     for comp in range(4):
-                        g_irr[r, g, comp] = t_ramp * _irr(irr, r, irr_f[r, 0], irr_f[r, 1], n_irr_l[r], x, comp)
+                        g_irr[r, g, comp] = t_ramp * _irr(
+                            irr, r, irr_f[r, 0], irr_f[r, 1], n_irr_l[r], x, comp
+                        )
             s_lo_l[r] = s_lo
             s_hi_l[r] = s_hi
             if s_lo != s_lo_prev[r] or s_hi != s_hi_prev[r]:
@@ -431,7 +440,9 @@ def advance_numba(  # noqa: PLR0912, PLR0913, PLR0915
                     dstop[r4 + 2] = x2
                     dstop[r4 + 3] = x3
                 for r in range(R):
-                    Rh[i, r] += dstop[r] + mi * (a0 * U[c, i, r] + a2 * Vv[c, i, r] + 2.0 * A[c, i, r])
+                    Rh[i, r] += dstop[r] + mi * (
+                        a0 * U[c, i, r] + a2 * Vv[c, i, r] + 2.0 * A[c, i, r]
+                    )
             if stops_on:
                 for s in range(n_stop):
                     for r4 in range(0, R, 4):
@@ -509,9 +520,15 @@ def advance_numba(  # noqa: PLR0912, PLR0913, PLR0915
                             k = vert_offset + s * n_vert + n
                         else:
                             k = tors_offset + s * n_tors + (n - n_vert)
-                        acc1 = a4 * (baseb[r, k] - brg[r, 0, k]) + a5 * brg[r, 1, k] + a6 * brg[r, 2, k]
+                        acc1 = (
+                            a4 * (baseb[r, k] - brg[r, 0, k])
+                            + a5 * brg[r, 1, k]
+                            + a6 * brg[r, 2, k]
+                        )
                         qd1b[r, k] = brg[r, 1, k] + a7 * (acc1 + brg[r, 2, k])
-                        q1b[r, k] = brg[r, 0, k] + dt * brg[r, 1, k] + a8 * (acc1 + 2.0 * brg[r, 2, k])
+                        q1b[r, k] = (
+                            brg[r, 0, k] + dt * brg[r, 1, k] + a8 * (acc1 + 2.0 * brg[r, 2, k])
+                        )
                 for c in range(n_cars):
                     for j in range(nwd):
                         Fc_new[c, j, r] = 2.0 * Fc[c, j, r] - Fc_prev[c, j, r]
@@ -807,10 +824,14 @@ def advance_numba(  # noqa: PLR0912, PLR0913, PLR0915
             if not ini[r]:
                 for i_r in range(3):
                     for k in range(rng_lo[r, i_r], rng_hi[r, i_r]):
-                        _lane_bridge_update(r, k, theta, dt, a4, a5, a6, a7, a8, baseb, Fb_new, inv_khat, brg)
+                        _lane_bridge_update(
+                            r, k, theta, dt, a4, a5, a6, a7, a8, baseb, Fb_new, inv_khat, brg
+                        )
                 for i_l in range(n_live[r]):
                     k = live[r, i_l]
-                    _lane_bridge_update(r, k, theta, dt, a4, a5, a6, a7, a8, baseb, Fb_new, inv_khat, brg)
+                    _lane_bridge_update(
+                        r, k, theta, dt, a4, a5, a6, a7, a8, baseb, Fb_new, inv_khat, brg
+                    )
                 stats[r, 5] = s1
                 bad = False
                 for c in range(n_cars):

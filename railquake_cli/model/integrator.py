@@ -73,6 +73,32 @@ def wilson_constants(dt: float, theta: float) -> NDArray[np.float64]:
     return wc
 
 
+GEOMETRY_CACHE_MAX_BYTES = 512 * 2**20
+"""The largest geometry table a prepared case keeps (:func:`geometry_table`): a 20-s window of
+an 8-car train at the default step takes about 107 MB; a longer run computes its geometry in
+every run, as before."""
+
+
+def geometry_table(
+    n_steps: int, n_ws: int, nsin: int, max_bytes: int = GEOMETRY_CACHE_MAX_BYTES
+) -> tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.int64]]:
+    """The arrays of a case's geometry table, empty (nothing filled) or with no rows when it would
+    exceed ``max_bytes``: per step and wheelset the span, ξ, sin(nπξ) (n = 1..nsin) and the four
+    irregularity values with the fade-in applied. Every run of a case passes the same wheelset
+    positions over the same irregularity sample, so the first run fills the table and the later
+    ones read it: the same numbers, bit for bit, without the sines and the interpolation (about a
+    quarter of a run's time, docs/performance.md)."""
+    rows = n_steps + 1
+    size = rows * n_ws * (8 + 8 * (1 + nsin + 4))
+    if size > max_bytes:
+        rows = 0
+    return (
+        np.zeros((rows, n_ws), dtype=np.int64),
+        np.zeros((rows, n_ws, 1 + nsin + 4)),
+        np.zeros(1, dtype=np.int64),
+    )
+
+
 def contact_newton_matrix(
     Khat_inv: NDArray[np.float64],
     ws_dofs: NDArray[np.int64],
@@ -430,6 +456,10 @@ def run_kernel_numba(
     hist_dy: NDArray[np.float64],
     hist_body: NDArray[np.float64],
     hist_stop: NDArray[np.float64],
+    # the case's geometry table (:func:`geometry_table`; zero rows: none)
+    geo_span: NDArray[np.int64],
+    geo_f: NDArray[np.float64],
+    geo_fill: NDArray[np.int64],
 ) -> NDArray[np.float64]:
     """One run; see the module docstring. Arrays are filled in place; returns the stats."""
     wc = wilson_constants(dt, theta)
@@ -599,34 +629,49 @@ def run_kernel_numba(
         s1 = step + 1  # time index of the state being solved for
         t_ramp = ramp_factor(s1, ramp_steps)
         ag1 = ag[s1]
-        # wheelset positions, shape functions and irregularities at t+Δt (fixed in the step)
+        # wheelset positions, shape functions and irregularities at t+Δt (fixed in the step; the
+        # same in every run of the case: read from the geometry table where an earlier run has
+        # filled it, computed and written to it where it has room)
+        use_geo = s1 < geo_fill[0]
+        keep_geo = not use_geo and s1 < geo_span.shape[0]
         s_lo = n_spans
         s_hi = 0
         for c in range(n_cars):
             for w_i in range(n_ws_car):
                 g = c * n_ws_car + w_i
                 x = car_x0[c] + ws_x[w_i] + speed * dt * s1
-                s = int(x // L)
-                if s < 0:
-                    s = 0
-                if s > n_spans - 1:
-                    s = n_spans - 1
-                xi = x / L - s
+                if use_geo:
+                    s = geo_span[s1, g]
+                    xi = geo_f[s1, g, 0]
+                    for n in range(nsin):
+                        sin_n[n] = geo_f[s1, g, 1 + n]
+                else:
+                    s = int(x // L)
+                    if s < 0:
+                        s = 0
+                    if s > n_spans - 1:
+                        s = n_spans - 1
+                    xi = x / L - s
+                    # sin(nπξ), n = 1..nsin, by the Chebyshev recurrence
+                    s_prev = 0.0
+                    s_cur = math.sin(math.pi * xi)
+                    two_c = 2.0 * math.cos(math.pi * xi)
+                    for n in range(nsin):
+                        sin_n[n] = s_cur
+                        s_next = two_c * s_cur - s_prev
+                        s_prev = s_cur
+                        s_cur = s_next
+                    if keep_geo:
+                        geo_span[s1, g] = s
+                        geo_f[s1, g, 0] = xi
+                        for n in range(nsin):
+                            geo_f[s1, g, 1 + n] = sin_n[n]
                 g_span[g] = s
                 g_xi[g] = xi
                 if s < s_lo:
                     s_lo = s
                 if s > s_hi:
                     s_hi = s
-                # sin(nπξ), n = 1..nsin, by the Chebyshev recurrence
-                s_prev = 0.0
-                s_cur = math.sin(math.pi * xi)
-                two_c = 2.0 * math.cos(math.pi * xi)
-                for n in range(nsin):
-                    sin_n[n] = s_cur
-                    s_next = two_c * s_cur - s_prev
-                    s_prev = s_cur
-                    s_cur = s_next
                 for n in range(nll):
                     g_sl[g, n] = sin_n[n]
                 for n in range(n_vert):
@@ -634,7 +679,14 @@ def run_kernel_numba(
                 for n in range(n_tors):
                     g_st[g, n] = sin_n[n] * tors_scale[n]
                 for comp in range(4):
-                    g_irr[g, comp] = t_ramp * _irr(irr, irr_x0, irr_dx, x, comp)
+                    if use_geo:
+                        g_irr[g, comp] = geo_f[s1, g, 1 + nsin + comp]
+                    else:
+                        g_irr[g, comp] = t_ramp * _irr(irr, irr_x0, irr_dx, x, comp)
+                        if keep_geo:
+                            geo_f[s1, g, 1 + nsin + comp] = g_irr[g, comp]
+        if keep_geo:
+            geo_fill[0] = s1 + 1
         ns = s_hi - s_lo + 1
         if s_lo != s_lo_prev or s_hi != s_hi_prev:
             # active lateral rows: supports s_lo..s_hi+1, then the span modes; their influence
@@ -1077,9 +1129,10 @@ def run_kernel_numpy(
     irr_x0, irr_dx,
     limits, min_dur_steps, qp_avg_steps, stop_on_exceed, tol, max_iter, div_lim, Nws, newton,
     track_offset, track_from, track_acc, track_vel, track_disp, track_w, state_end,
-    n_hist, hist_on, hist_Q, hist_P, hist_dy, hist_body, hist_stop,
+    n_hist, hist_on, hist_Q, hist_P, hist_dy, hist_body, hist_stop, geo_span, geo_f, geo_fill,
 ):  # fmt: skip
-    """Pure-numpy twin of :func:`run_kernel_numba` (same arguments, same results): vectorised
+    """Pure-numpy twin of :func:`run_kernel_numba` (same arguments, same results; the geometry
+    table, a cache of the numba kernel, is not used): vectorised
     over cars, wheelsets and modes; it projects loads onto every bridge mode and rebuilds every
     lateral row instead of using the influence matrix of the rows under the train."""
     a0, a1, a2, a3, a4, a5, a6, a7, a8 = wilson_constants(dt, theta)

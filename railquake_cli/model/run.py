@@ -576,11 +576,23 @@ class PreparedCase:
             sol.tolerance_N,
             sol.max_iterations, sol.divergence_m, self._nws, sol.iteration == "newton",
             self._n_c - self._n_lo, track_from, sums[0], sums[1], sums[2], sums[3], state_end,
-            ns, bool(histories), hq, hp, hdy, hbody, hstop,
+            ns, bool(histories), hq, hp, hdy, hbody, hstop, *self._geometry_table(),
         )  # fmt: skip
         wall = time.perf_counter() - t_start
         hist = (hq, hp, hdy, hbody, hstop) if histories else None
         return self.run_result(pga_g, stats, sums, state_end, wall, ag, hist)
+
+    def _geometry_table(self) -> tuple[NDArray[np.float64], ...]:
+        """The case's geometry table (``integrator.geometry_table``), made at the first run and
+        filled by it; the same for every run of the case."""
+        table = getattr(self, "_geo", None)
+        if table is None:
+            b = self.bridge
+            nsin = max(b.n_lat_local, b.n_vert, b.n_tors)
+            n_ws = self.params.train.cars * self._ws_x.size
+            table = integrator.geometry_table(self.n_steps, n_ws, nsin)
+            self._geo = table
+        return table
 
     @property
     def track_from(self) -> int:

@@ -47,14 +47,13 @@ from railquake_cli.model.contact import (
     wheelset_forces_batch,
 )
 from railquake_cli.model.integrator import (
-    N_STATS,
-    S_SAMPLES,
     S_EXC_FLANGE,
     S_EXC_KIND,
     S_EXC_LIFTED,
     S_EXC_STEP,
     S_EXC_WHEEL,
     S_ITER_SUM,
+    S_SAMPLES,
     ramp_factor,
     wilson_constants,
 )

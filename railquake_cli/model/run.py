@@ -582,7 +582,7 @@ class PreparedCase:
         hist = (hq, hp, hdy, hbody, hstop) if histories else None
         return self.run_result(pga_g, stats, sums, state_end, wall, ag, hist)
 
-    def _geometry_table(self) -> tuple[NDArray[np.float64], ...]:
+    def _geometry_table(self) -> tuple[Any, Any, Any]:
         """The case's geometry table (``integrator.geometry_table``), made at the first run and
         filled by it; the same for every run of the case."""
         table = getattr(self, "_geo", None)
@@ -627,7 +627,6 @@ class PreparedCase:
         """The :class:`RunResult` of a run from the kernel's stats, the track sums and the
         bridge's final state (either kernel); raises :class:`RunFailure` when it diverged."""
         sol = self.params.solver
-        histories = hist_arrays is not None
         if stats[integrator.S_DIVERGED] > 0:
             t_fail = self.window_s[0] + (stats[integrator.S_STEPS] - self.preroll_steps) * self.dt_s
             raise RunDiverged(

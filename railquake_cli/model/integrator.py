@@ -73,7 +73,7 @@ def wilson_constants(dt: float, theta: float) -> NDArray[np.float64]:
     return wc
 
 
-GEOMETRY_CACHE_MAX_BYTES = 512 * 2**20
+GEOMETRY_CACHE_MAX_BYTES = 256 * 2**20
 """The largest geometry table a prepared case keeps (:func:`geometry_table`): a 20-s window of
 an 8-car train at the default step takes about 107 MB; a longer run computes its geometry in
 every run, as before."""
@@ -86,8 +86,8 @@ def geometry_table(
     exceed ``max_bytes``: per step and wheelset the span, ξ, sin(nπξ) (n = 1..nsin) and the four
     irregularity values with the fade-in applied. Every run of a case passes the same wheelset
     positions over the same irregularity sample, so the first run fills the table and the later
-    ones read it: the same numbers, bit for bit, without the sines and the interpolation (about a
-    quarter of a run's time, docs/performance.md)."""
+    ones read it: the same numbers, bit for bit, without the sines and the interpolation (13 % of
+    the standard run, a quarter of a short one: docs/performance.md)."""
     rows = n_steps + 1
     size = rows * n_ws * (8 + 8 * (1 + nsin + 4))
     if size > max_bytes:

@@ -124,3 +124,14 @@ def _failure(case, pga):
     except RunFailure as exc:
         return exc
     raise AssertionError("the run did not diverge")
+
+
+def test_the_batch_benchmark_reports_the_contracts_shape():
+    from railquake_cli.bench import bench_batch
+
+    out = bench_batch(lanes=(4,), window_duration_s=0.3)
+    assert out["runs"] == 4
+    for key in ("runs_per_core_s", "single_runs_per_core_s", "speedup"):
+        assert out[key] > 0, key
+    assert out["speedup"] == pytest.approx(out["runs_per_core_s"] / out["single_runs_per_core_s"])
+    assert set(out["by_lanes"]) == {"4"}

@@ -474,21 +474,11 @@ def advance_numba(  # noqa: PLR0912, PLR0913, PLR0915
                     Rh_all[c, i, r] = Rh[i, r]
             for jj in range(nwd):
                 i = ws_dofs[jj]
-                for r4 in range(0, R, 4):
-                    x0 = 0.0
-                    x1 = 0.0
-                    x2 = 0.0
-                    x3 = 0.0
-                    for j in range(nd):
-                        kij = Khat_inv[i, j]
-                        x0 += kij * Rh[j, r4]
-                        x1 += kij * Rh[j, r4 + 1]
-                        x2 += kij * Rh[j, r4 + 2]
-                        x3 += kij * Rh[j, r4 + 3]
-                    base[c, i, r4] = x0
-                    base[c, i, r4 + 1] = x1
-                    base[c, i, r4 + 2] = x2
-                    base[c, i, r4 + 3] = x3
+                for r in range(R):
+                    dstop[r] = 0.0
+                _row_lanes(Khat_inv, i, Rh, nd, dstop)
+                for r in range(R):
+                    base[c, i, r] = dstop[r]
 
         # ---- bridge: base solution and the state it implies (per lane) -----------------------
         for r in range(R):
@@ -499,16 +489,14 @@ def advance_numba(  # noqa: PLR0912, PLR0913, PLR0915
             if not ini[r]:
                 for i_r in range(3):
                     for k in range(rng_lo[r, i_r], rng_hi[r, i_r]):
-                        rr = (1.0 - theta) * brg[r, 3, k] - gamma[k] * agth[r]
-                        rr += a0 * brg[r, 0, k] + a2 * brg[r, 1, k] + 2.0 * brg[r, 2, k]
-                        rr += czw[k] * (a1 * brg[r, 0, k] + 2.0 * brg[r, 1, k] + a3 * brg[r, 2, k])
-                        baseb[r, k] = rr * inv_khat[k]
+                        _lane_bridge_base(
+                            r, k, theta, agth[r], a0, a1, a2, a3, gamma, czw, inv_khat, brg, baseb
+                        )
                 for i_l in range(n_live[r]):
                     k = live[r, i_l]
-                    rr = (1.0 - theta) * brg[r, 3, k] - gamma[k] * agth[r]
-                    rr += a0 * brg[r, 0, k] + a2 * brg[r, 1, k] + 2.0 * brg[r, 2, k]
-                    rr += czw[k] * (a1 * brg[r, 0, k] + 2.0 * brg[r, 1, k] + a3 * brg[r, 2, k])
-                    baseb[r, k] = rr * inv_khat[k]
+                    _lane_bridge_base(
+                        r, k, theta, agth[r], a0, a1, a2, a3, gamma, czw, inv_khat, brg, baseb
+                    )
                 for k in range(n_lat_modes):
                     acc1 = a4 * (baseb[r, k] - brg[r, 0, k]) + a5 * brg[r, 1, k] + a6 * brg[r, 2, k]
                     qd1b[r, k] = brg[r, 1, k] + a7 * (acc1 + brg[r, 2, k])
@@ -593,21 +581,9 @@ def advance_numba(  # noqa: PLR0912, PLR0913, PLR0915
             for c in range(n_cars):
                 for j in range(nwd):
                     d = ws_dofs[j]
-                    for r4 in range(0, R, 4):
-                        x0 = base[c, d, r4]
-                        x1 = base[c, d, r4 + 1]
-                        x2 = base[c, d, r4 + 2]
-                        x3 = base[c, d, r4 + 3]
-                        for m in range(nwd):
-                            tg = thGws[j, m]
-                            x0 += tg * Fc_new[c, m, r4]
-                            x1 += tg * Fc_new[c, m, r4 + 1]
-                            x2 += tg * Fc_new[c, m, r4 + 2]
-                            x3 += tg * Fc_new[c, m, r4 + 3]
-                        dstop[r4] = x0
-                        dstop[r4 + 1] = x1
-                        dstop[r4 + 2] = x2
-                        dstop[r4 + 3] = x3
+                    for r in range(R):
+                        dstop[r] = base[c, d, r]
+                    _row_lanes(thGws, j, Fc_new[c], nwd, dstop)
                     for r in range(R):
                         ut = dstop[r]
                         acc1 = a4 * (ut - U[c, d, r]) + a5 * Vv[c, d, r] + a6 * A[c, d, r]
@@ -701,21 +677,9 @@ def advance_numba(  # noqa: PLR0912, PLR0913, PLR0915
                         for r in range(R):
                             tmp[j, r] = Fcalc[c, j, r] - Fc_new[c, j, r]
                     for j in range(nwd):
-                        for r4 in range(0, R, 4):
-                            x0 = Fc_new[c, j, r4]
-                            x1 = Fc_new[c, j, r4 + 1]
-                            x2 = Fc_new[c, j, r4 + 2]
-                            x3 = Fc_new[c, j, r4 + 3]
-                            for m in range(nwd):
-                                nj = Nws[j, m]
-                                x0 += nj * tmp[m, r4]
-                                x1 += nj * tmp[m, r4 + 1]
-                                x2 += nj * tmp[m, r4 + 2]
-                                x3 += nj * tmp[m, r4 + 3]
-                            dstop[r4] = x0
-                            dstop[r4 + 1] = x1
-                            dstop[r4 + 2] = x2
-                            dstop[r4 + 3] = x3
+                        for r in range(R):
+                            dstop[r] = Fc_new[c, j, r]
+                        _row_lanes(Nws, j, tmp, nwd, dstop)
                         for r in range(R):
                             if newt[r] > 0.0:
                                 Fcalc[c, j, r] = dstop[r]
@@ -785,21 +749,9 @@ def advance_numba(  # noqa: PLR0912, PLR0913, PLR0915
                 for r in range(R):
                     tmp[d, r] += theta * Fc_new[c, j, r]
             for i in range(nd):
-                for r4 in range(0, R, 4):
-                    x0 = 0.0
-                    x1 = 0.0
-                    x2 = 0.0
-                    x3 = 0.0
-                    for j in range(nd):
-                        kij = Khat_inv[i, j]
-                        x0 += kij * tmp[j, r4]
-                        x1 += kij * tmp[j, r4 + 1]
-                        x2 += kij * tmp[j, r4 + 2]
-                        x3 += kij * tmp[j, r4 + 3]
-                    dstop[r4] = x0
-                    dstop[r4 + 1] = x1
-                    dstop[r4 + 2] = x2
-                    dstop[r4 + 3] = x3
+                for r in range(R):
+                    dstop[r] = 0.0
+                _row_lanes(Khat_inv, i, tmp, nd, dstop)
                 for r in range(R):
                     ut = dstop[r]
                     acc1 = a4 * (ut - U[c, i, r]) + a5 * Vv[c, i, r] + a6 * A[c, i, r]
@@ -959,6 +911,27 @@ def advance_numba(  # noqa: PLR0912, PLR0913, PLR0915
 
 
 @numba.njit(cache=True, inline="always", fastmath=_FM)
+def _row_lanes(M, i, X, n, acc):
+    """acc[r] += Σ_j M[i, j]·X[j, r] for every lane r, j in order, four lanes at a time in
+    registers (R is a multiple of 4): a row of a shared matrix times the lanes' vectors."""
+    for r4 in range(0, acc.shape[0], 4):
+        x0 = acc[r4]
+        x1 = acc[r4 + 1]
+        x2 = acc[r4 + 2]
+        x3 = acc[r4 + 3]
+        for j in range(n):
+            m = M[i, j]
+            x0 += m * X[j, r4]
+            x1 += m * X[j, r4 + 1]
+            x2 += m * X[j, r4 + 2]
+            x3 += m * X[j, r4 + 3]
+        acc[r4] = x0
+        acc[r4 + 1] = x1
+        acc[r4 + 2] = x2
+        acc[r4 + 3] = x3
+
+
+@numba.njit(cache=True, inline="always", fastmath=_FM)
 def _dot(x, y, n):
     """x[:n]·y[:n] in a fixed order (four interleaved partial sums, then the remainder), so
     that it vectorises without reassociation and gives the same bits wherever it runs."""
@@ -1008,6 +981,15 @@ def _lane_loads(
             fv[r, sl, n] += -g_sv[r, g, n] * Fz
         for n in range(n_tors):
             ft[r, sl, n] += g_st[r, g, n] * torque
+
+
+@numba.njit(cache=True, inline="always", fastmath=_FM)
+def _lane_bridge_base(r, k, theta, ag_th, a0, a1, a2, a3, gamma, czw, inv_khat, brg, baseb):  # noqa: PLR0913
+    """Lane ``r``'s :func:`railquake_cli.model.integrator._bridge_base` of mode ``k``."""
+    rr = (1.0 - theta) * brg[r, 3, k] - gamma[k] * ag_th
+    rr += a0 * brg[r, 0, k] + a2 * brg[r, 1, k] + 2.0 * brg[r, 2, k]
+    rr += czw[k] * (a1 * brg[r, 0, k] + 2.0 * brg[r, 1, k] + a3 * brg[r, 2, k])
+    baseb[r, k] = rr * inv_khat[k]
 
 
 @numba.njit(cache=True, inline="always", fastmath=_FM)

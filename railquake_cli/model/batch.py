@@ -184,9 +184,8 @@ class BatchRunner:
             # copies: the lane's arrays take the next run
             sums = self.track[r, :, :n_tr].copy()
             state_end = self.brg[r, :3].copy()
-            ag = case.ground_accel_mps2(pga)
             try:
-                res: Any = case.run_result(pga, stats, sums, state_end, float(self._busy_s[r]), ag)
+                res: Any = case.run_result(pga, stats, sums, state_end, float(self._busy_s[r]))
             except RunFailure as exc:
                 res = exc
             out.append((token, res))

@@ -580,7 +580,7 @@ class PreparedCase:
         )  # fmt: skip
         wall = time.perf_counter() - t_start
         hist = (hq, hp, hdy, hbody, hstop) if histories else None
-        return self.run_result(pga_g, stats, sums, state_end, wall, ag, hist)
+        return self.run_result(pga_g, stats, sums, state_end, wall, hist, ag)
 
     def _geometry_table(self) -> tuple[Any, Any, Any]:
         """The case's geometry table (``integrator.geometry_table``), made at the first run and
@@ -621,11 +621,12 @@ class PreparedCase:
         sums: NDArray[np.float64],
         state_end: NDArray[np.float64],
         wall: float,
-        ag: NDArray[np.float64],
         hist_arrays: tuple[NDArray[np.float64], ...] | None = None,
+        ag: NDArray[np.float64] | None = None,
     ) -> RunResult:
         """The :class:`RunResult` of a run from the kernel's stats, the track sums and the
-        bridge's final state (either kernel); raises :class:`RunFailure` when it diverged."""
+        bridge's final state (either kernel); raises :class:`RunFailure` when it diverged. With
+        histories (the kernel's history arrays), ``ag`` is the run's ground acceleration."""
         sol = self.params.solver
         if stats[integrator.S_DIVERGED] > 0:
             t_fail = self.window_s[0] + (stats[integrator.S_STEPS] - self.preroll_steps) * self.dt_s
@@ -656,7 +657,9 @@ class PreparedCase:
                 "wheel_rail_dy_m": hdy[:n_done],
                 "body_lateral_accel_mps2": hbody[:n_done],
                 "secondary_lateral_deflection_m": hstop[:n_done],
-                "ground_accel_mps2": ag[self.preroll_steps :: self.sample_every][:n_done],
+                "ground_accel_mps2": (ag if ag is not None else self.ground_accel_mps2(pga_g))[
+                    self.preroll_steps :: self.sample_every
+                ][:n_done],
             }
         max_qp = float(stats[integrator.S_MAX_QP])
         exceedance = None

@@ -95,7 +95,9 @@ class ResultsWriter:
         self._f = h5file
         self._session = session_index
         cases = h5file["cases"]
-        self._cases = cases
+        # the case datasets opened once: looking one up by name costs ~0.13 ms, 20 per case
+        # (a fifth of the writer's time, docs/performance.md "The last measurements")
+        self._cases = {name: cases[name] for name in cases}
         self._shape = tuple(cases["state"].shape)
         self._n_meas = int(cases["measures"].shape[3])
         self._max_eval = int(cases["history"].shape[3])

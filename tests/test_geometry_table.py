@@ -71,8 +71,27 @@ def test_the_table_stores_what_the_kernel_computes(cases):
     assert span.shape == (table.n_steps + 1, table.params.train.cars * n_ws_car)
 
 
-def test_a_table_above_the_cap_is_not_kept():
-    span, f, fill = integrator.geometry_table(10**6, 32, 4)
-    assert span.shape[0] == 0 and f.shape[0] == 0 and fill[0] == 0
+def test_a_table_above_the_cap_keeps_its_first_steps_only():
+    per_row = 32 * 8 * (1 + 1 + 4 + 4)
+    span, f, fill = integrator.geometry_table(10**6, 32, 4, max_bytes=1000 * per_row + 5)
+    assert span.shape == (1000, 32) and f.shape == (1000, 32, 9) and fill[0] == 0
     span, f, fill = integrator.geometry_table(1000, 32, 4)
     assert span.shape == (1001, 32) and f.shape == (1001, 32, 9)
+
+
+def test_a_partial_table_changes_no_bit():
+    """A run longer than the cap: the table's steps are read, the later ones computed."""
+    part = standard_case("numba", cars=2, window_duration_s=0.6)
+    plain = _no_table(standard_case("numba", cars=2, window_duration_s=0.6))
+    n_ws = part.params.train.cars * part._ws_x.size
+    b = part.bridge
+    nsin = max(b.n_lat_local, b.n_vert, b.n_tors)
+    rows = part.n_steps // 3
+    part._geo = integrator.geometry_table(
+        part.n_steps, n_ws, nsin, max_bytes=rows * n_ws * 8 * (2 + nsin + 4)
+    )
+    assert part._geo[0].shape[0] == rows
+    for pga in (2.0, 0.5, 0.25):
+        _same(part.run(pga), plain.run(pga))
+    assert part._geo[2][0] == rows  # filled as far as it goes
+    _same(part.run(0.3, stop_on_exceed=False, histories=True), plain.run(0.3, False, True))

@@ -75,23 +75,22 @@ def wilson_constants(dt: float, theta: float) -> NDArray[np.float64]:
 
 GEOMETRY_CACHE_MAX_BYTES = 256 * 2**20
 """The largest geometry table a prepared case keeps (:func:`geometry_table`): a 20-s window of
-an 8-car train at the default step takes about 107 MB; a longer run computes its geometry in
-every run, as before."""
+an 8-car train at the default step takes about 107 MB; a run longer than ≈ 52 s keeps its first
+256 MiB of steps and computes the rest in every run, as without a table."""
 
 
 def geometry_table(
     n_steps: int, n_ws: int, nsin: int, max_bytes: int = GEOMETRY_CACHE_MAX_BYTES
 ) -> tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.int64]]:
-    """The arrays of a case's geometry table, empty (nothing filled) or with no rows when it would
-    exceed ``max_bytes``: per step and wheelset the span, ξ, sin(nπξ) (n = 1..nsin) and the four
+    """The arrays of a case's geometry table, empty (nothing filled), for the first steps only
+    when the whole run's would exceed ``max_bytes`` (the later steps are computed as without a
+    table): per step and wheelset the span, ξ, sin(nπξ) (n = 1..nsin) and the four
     irregularity values with the fade-in applied. Every run of a case passes the same wheelset
     positions over the same irregularity sample, so the first run fills the table and the later
     ones read it: the same numbers, bit for bit, without the sines and the interpolation (13 % of
     the standard run, a quarter of a short one: docs/performance.md)."""
-    rows = n_steps + 1
-    size = rows * n_ws * (8 + 8 * (1 + nsin + 4))
-    if size > max_bytes:
-        rows = 0
+    per_row = n_ws * (8 + 8 * (1 + nsin + 4))
+    rows = min(n_steps + 1, max_bytes // per_row)
     return (
         np.zeros((rows, n_ws), dtype=np.int64),
         np.zeros((rows, n_ws, 1 + nsin + 4)),

@@ -352,3 +352,54 @@ def test_sigterm_during_the_scheduler_check_ends_it_at_once(tmp_path):
     assert took < 5, took
     assert "not started (stopped by a signal)" in err and "Traceback" not in err, err
     assert not out.exists()
+
+
+# -- 5. SIGTERM while the study is being read -------------------------------------------------
+
+case(
+    "run-sigterm-while-reading",
+    "fault",
+    "SIGTERM to `rq run` while it still reads the study and its records (before any case)",
+    "exit 0, nothing run, nothing written (an existing file untouched)",
+)
+
+# rq run in a process whose study reader first sends the process a SIGTERM: the signal arrives
+# while the study is read, the moment before rq's handler was installed until 2026-12-22 (the
+# process then died with status 143)
+_TERM_WHILE_READING = """\
+import os, signal, sys
+import railquake_cli.study.config as config
+from railquake_cli.cli.main import main
+read = config.load_study
+def load_study(path):
+    os.kill(os.getpid(), signal.SIGTERM)
+    return read(path)
+config.load_study = load_study
+sys.argv = ["rq", "run", *sys.argv[1:]]
+main()
+"""
+
+
+def test_sigterm_while_the_study_is_read_ends_it_before_any_case(tmp_path):
+    study = write_study(tmp_path, DASK_STUDY, "r.yaml")
+    out = tmp_path / "read.h5"
+    for existing in (False, True):
+        if existing:  # a partial file from an earlier run is resumed by nobody and left as it was
+            run_study(load_study(study), out, RunOptions(workers=1, max_time_s=1e-9))
+            before = out.read_bytes()
+        proc = subprocess.run(
+            [sys.executable, "-c", _TERM_WHILE_READING, str(study), "-o", str(out), "-j", "1"],
+            stdin=subprocess.DEVNULL,
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
+        assert proc.returncode == 0, (proc.returncode, proc.stderr)
+        assert "Traceback" not in proc.stderr, proc.stderr
+        if existing:
+            assert out.read_bytes() == before
+            assert "(stopped by a signal): 0 cases computed" in proc.stderr, proc.stderr
+            assert (read_results(out).state == CASE_PENDING).all()
+        else:
+            assert "not started (stopped by a signal)" in proc.stderr, proc.stderr
+            assert not out.exists()

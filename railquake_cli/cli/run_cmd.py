@@ -268,6 +268,36 @@ def run_command(
     0 done (or stopped by --max-time), 1 some case failed (see `rq status`), 2 bad input,
     75 another `rq run` is writing OUT.h5.
     """
+    # the stop flag is set from the start: a SIGTERM while the study and its records are read
+    # (seconds for a bundled set) ends the run before any case, exit 0, nothing written
+    stop = {"flag": False}
+
+    def on_term(signum: int, frame: Any) -> None:
+        stop["flag"] = True
+
+    previous = signal.signal(signal.SIGTERM, on_term)
+    try:
+        _run(stop, study_file, out, jobs, backend, scheduler, max_time, fresh, retry_failed,
+             strict, quiet, log_file)  # fmt: skip
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _run(  # noqa: PLR0913
+    stop: dict[str, bool],
+    study_file: str,
+    out: str | None,
+    jobs: int | None,
+    backend: str | None,
+    scheduler: str | None,
+    max_time: str | None,
+    fresh: bool,
+    retry_failed: bool,
+    strict: bool,
+    quiet: bool,
+    log_file: str | None,
+) -> None:
+    """The body of :func:`run_command`, under its SIGTERM handler (``stop``)."""
     from railquake_cli.study.config import load_study
     from railquake_cli.study.engine import RunOptions, default_output, run_study
     from railquake_cli.study.execution import available_cpus
@@ -313,17 +343,10 @@ def run_command(
             raise InputError(
                 f"--log {log_file}: cannot open it for appending ({exc.strerror or exc})"
             ) from None
-    stop = {"flag": False}
-
-    def on_term(signum: int, frame: Any) -> None:
-        stop["flag"] = True
-
-    previous = signal.signal(signal.SIGTERM, on_term)
     try:
         reporter = ProgressReporter(mode, log, ex.progress_every_cases, ex.progress_every_s)
         summary = run_study(study, out_path, options, reporter, lambda: stop["flag"])
     finally:
-        signal.signal(signal.SIGTERM, previous)
         if log is not None:
             with contextlib.suppress(OSError):  # what a full disk refused was said already
                 log.close()

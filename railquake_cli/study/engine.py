@@ -649,6 +649,8 @@ def run_study(
         tasks = build_tasks(study, records)
         with contextlib.ExitStack() as stack:
             try:
+                if should_stop is not None and should_stop():
+                    raise StoppedBeforeStart  # a SIGTERM while the study and records were read
                 backend = stack.enter_context(
                     open_backend(
                         options.backend,
@@ -658,7 +660,7 @@ def run_study(
                         should_stop,
                     )
                 )
-            except StoppedBeforeStart:  # SIGTERM during the scheduler check: nothing written
+            except StoppedBeforeStart:  # SIGTERM before any case started: nothing written
                 summary = _not_started(study, out, t_start)
                 if sink is not None:
                     done = summary.finished_before

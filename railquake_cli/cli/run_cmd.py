@@ -9,6 +9,7 @@ import shlex
 import signal
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 from typing import IO, Any
 
@@ -26,6 +27,23 @@ from railquake_cli.results import (
     CaseResult,
 )
 from railquake_cli.study.progress import Progress, format_duration, parse_duration
+
+
+@contextlib.contextmanager
+def sigterm_stops() -> Iterator[dict[str, bool]]:
+    """A SIGTERM handler for the block that only sets ``stop["flag"]`` (the engine's should_stop
+    reads it: no new case starts, the running ones finish); the previous handler afterwards."""
+    stop = {"flag": False}
+
+    def on_term(signum: int, frame: Any) -> None:
+        stop["flag"] = True
+
+    previous = signal.signal(signal.SIGTERM, on_term)
+    try:
+        yield stop
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
 
 # --------------------------------------------------------------------------------------------
 # progress output
@@ -268,90 +286,64 @@ def run_command(
     0 done (or stopped by --max-time), 1 some case failed (see `rq status`), 2 bad input,
     75 another `rq run` is writing OUT.h5.
     """
-    # the stop flag is set from the start: a SIGTERM while the study and its records are read
-    # (seconds for a bundled set) ends the run before any case, exit 0, nothing written
-    stop = {"flag": False}
-
-    def on_term(signum: int, frame: Any) -> None:
-        stop["flag"] = True
-
-    previous = signal.signal(signal.SIGTERM, on_term)
-    try:
-        _run(stop, study_file, out, jobs, backend, scheduler, max_time, fresh, retry_failed,
-             strict, quiet, log_file)  # fmt: skip
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-
-
-def _run(  # noqa: PLR0913
-    stop: dict[str, bool],
-    study_file: str,
-    out: str | None,
-    jobs: int | None,
-    backend: str | None,
-    scheduler: str | None,
-    max_time: str | None,
-    fresh: bool,
-    retry_failed: bool,
-    strict: bool,
-    quiet: bool,
-    log_file: str | None,
-) -> None:
-    """The body of :func:`run_command`, under its SIGTERM handler (``stop``)."""
     from railquake_cli.study.config import load_study
     from railquake_cli.study.engine import RunOptions, default_output, run_study
     from railquake_cli.study.execution import available_cpus
 
-    study = load_study(study_file)
-    ex = study.config.execution
-    workers = ex.workers if jobs is None else jobs
-    if workers == 0:
-        workers = available_cpus()
-    if workers < 0:
-        raise click.BadParameter("expected a number of workers >= 0", param_hint="-j")
-    if workers > MAX_WORKERS:
-        raise click.BadParameter(
-            f"{workers} workers: expected at most {MAX_WORKERS} (0 = every CPU)", param_hint="-j"
+    # the SIGTERM handler from the start: a signal while the study and its records are read
+    # (seconds for a bundled set) ends the run before any case, exit 0, nothing written
+    with sigterm_stops() as stop:
+        study = load_study(study_file)
+        ex = study.config.execution
+        workers = ex.workers if jobs is None else jobs
+        if workers == 0:
+            workers = available_cpus()
+        if workers < 0:
+            raise click.BadParameter("expected a number of workers >= 0", param_hint="-j")
+        if workers > MAX_WORKERS:
+            raise click.BadParameter(
+                f"{workers} workers: expected at most {MAX_WORKERS} (0 = every CPU)",
+                param_hint="-j",
+            )
+        max_time_s = None
+        if max_time is not None:
+            try:
+                max_time_s = parse_duration(max_time)
+            except ValueError as exc:
+                raise click.BadParameter(str(exc), param_hint="--max-time") from None
+        options = RunOptions(
+            workers=workers,
+            backend=backend or ex.backend,
+            scheduler=scheduler or ex.scheduler,
+            connect_timeout_s=ex.scheduler_timeout_s,
+            fresh=fresh,
+            retry_failed=retry_failed,
+            max_time_s=max_time_s,
+            command_line=" ".join(shlex.quote(a) for a in ["rq", *sys.argv[1:]]),
+            strict=strict,
         )
-    max_time_s = None
-    if max_time is not None:
+        out_path = Path(out) if out else default_output(study_file)
+        if out_path.is_symlink():  # lock and write the file itself, not a second name of it
+            out_path = out_path.resolve()
+        mode = "quiet" if quiet else ("rich" if sys.stderr.isatty() else "plain")
+        log = None
+        if log_file:
+            _check_log_is_not_an_input(Path(log_file), Path(study_file), out_path)
+            try:
+                log = open(log_file, "a", encoding="utf-8")  # noqa: SIM115
+            except OSError as exc:
+                raise InputError(
+                    f"--log {log_file}: cannot open it for appending ({exc.strerror or exc})"
+                ) from None
         try:
-            max_time_s = parse_duration(max_time)
-        except ValueError as exc:
-            raise click.BadParameter(str(exc), param_hint="--max-time") from None
-    options = RunOptions(
-        workers=workers,
-        backend=backend or ex.backend,
-        scheduler=scheduler or ex.scheduler,
-        connect_timeout_s=ex.scheduler_timeout_s,
-        fresh=fresh,
-        retry_failed=retry_failed,
-        max_time_s=max_time_s,
-        command_line=" ".join(shlex.quote(a) for a in ["rq", *sys.argv[1:]]),
-        strict=strict,
-    )
-    out_path = Path(out) if out else default_output(study_file)
-    if out_path.is_symlink():  # lock and write the file itself, not a second name of it
-        out_path = out_path.resolve()
-    mode = "quiet" if quiet else ("rich" if sys.stderr.isatty() else "plain")
-    log = None
-    if log_file:
-        _check_log_is_not_an_input(Path(log_file), Path(study_file), out_path)
-        try:
-            log = open(log_file, "a", encoding="utf-8")  # noqa: SIM115
-        except OSError as exc:
-            raise InputError(
-                f"--log {log_file}: cannot open it for appending ({exc.strerror or exc})"
-            ) from None
-    try:
-        reporter = ProgressReporter(mode, log, ex.progress_every_cases, ex.progress_every_s)
-        summary = run_study(study, out_path, options, reporter, lambda: stop["flag"])
-    finally:
-        if log is not None:
-            with contextlib.suppress(OSError):  # what a full disk refused was said already
-                log.close()
-    if summary.failed_in_file:
-        raise click.exceptions.Exit(1)
+            reporter = ProgressReporter(mode, log, ex.progress_every_cases, ex.progress_every_s)
+            summary = run_study(study, out_path, options, reporter, lambda: stop["flag"])
+        finally:
+            if log is not None:
+                with contextlib.suppress(OSError):  # what a full disk refused was said already
+                    log.close()
+        if summary.failed_in_file:
+            raise click.exceptions.Exit(1)
 
 
 # --------------------------------------------------------------------------------------------

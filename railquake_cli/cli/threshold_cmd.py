@@ -4,10 +4,8 @@
 from __future__ import annotations
 
 import shlex
-import signal
 import sys
 from pathlib import Path
-from typing import Any
 
 import click
 
@@ -22,7 +20,7 @@ from railquake_cli.cli.output import (
     print_text,
     warn,
 )
-from railquake_cli.cli.run_cmd import MAX_WORKERS, ProgressReporter
+from railquake_cli.cli.run_cmd import MAX_WORKERS, ProgressReporter, sigterm_stops
 from railquake_cli.errors import InputError
 
 
@@ -225,13 +223,7 @@ def threshold_command(
         command_line=" ".join(shlex.quote(a) for a in ["rq", *sys.argv[1:]]),
     )
     mode = "quiet" if quiet else ("rich" if sys.stderr.isatty() else "plain")
-    stop = {"flag": False}
-
-    def on_term(signum: int, frame: Any) -> None:
-        stop["flag"] = True
-
-    previous = signal.signal(signal.SIGTERM, on_term)
-    try:
+    with sigterm_stops() as stop:
         run = run_threshold(
             spec,
             Path(out),
@@ -241,8 +233,6 @@ def threshold_command(
             sink=ProgressReporter(mode, None, 10, 60.0),
             should_stop=lambda: stop["flag"],
         )
-    finally:
-        signal.signal(signal.SIGTERM, previous)
     if figures is not None:
         written = write_threshold_figures(figures, run)
         if not quiet:

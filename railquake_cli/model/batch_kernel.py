@@ -54,6 +54,10 @@ from railquake_cli.model.integrator import (
     S_EXC_WHEEL,
     S_ITER_SUM,
     S_SAMPLES,
+    _csr,
+    _modal_constants,
+    _nonzero_modes,
+    _wheelset_block,
     ramp_factor,
     wilson_constants,
 )
@@ -171,44 +175,11 @@ def advance_numba(  # noqa: PLR0912, PLR0913, PLR0915
     even_m = sample_every % 2 == 0
     td = theta * dt
 
-    thGws = np.empty((nwd, nwd))
-    for i in range(nwd):
-        for j in range(nwd):
-            thGws[i, j] = theta * Khat_inv[ws_dofs[i], ws_dofs[j]]
-    c_ptr = np.zeros(nd + 1, dtype=np.int64)
-    c_idx = np.zeros(nd * nd, dtype=np.int64)
-    c_val = np.zeros(nd * nd)
-    nnz = 0
-    for i in range(nd):
-        for j in range(nd):
-            if C[i, j] != 0.0:
-                c_idx[nnz] = j
-                c_val[nnz] = C[i, j]
-                nnz += 1
-        c_ptr[i + 1] = nnz
-    khat_b = np.empty(nm)
-    cq = np.empty(nm)
-    cv = np.empty(nm)
-    czw = np.empty(nm)
-    inv_khat = np.empty(nm)
-    for k in range(nm):
-        khat_b[k] = omega[k] ** 2 + a0 + a1 * 2.0 * zeta[k] * omega[k]
-        czw[k] = 2.0 * zeta[k] * omega[k]
-        inv_khat[k] = 1.0 / khat_b[k]
-        cq[k] = a8 * a4 * theta / khat_b[k]
-        cv[k] = a7 * a4 * theta / khat_b[k]
-    obs_modes = np.zeros(nm, dtype=np.int64)
-    n_obs_modes = 0
-    for k in range(n_lat_modes, nm):
-        if obs[k] != 0.0:
-            obs_modes[n_obs_modes] = k
-            n_obs_modes += 1
-    obs_nz = np.zeros(nm, dtype=np.int64)
-    n_obs_nz = 0
-    for k in range(nm):
-        if obs[k] != 0.0:
-            obs_nz[n_obs_nz] = k
-            n_obs_nz += 1
+    thGws = _wheelset_block(theta, Khat_inv, ws_dofs)
+    c_ptr, c_idx, c_val = _csr(C)
+    czw, inv_khat, cq, cv = _modal_constants(omega, zeta, theta, a0, a1, a4, a7, a8)
+    obs_modes, n_obs_modes = _nonzero_modes(obs, n_lat_modes)
+    obs_nz, n_obs_nz = _nonzero_modes(obs, 0)
     n_stop = stop_g.shape[0]
     stop_clear = stop_par[0]
     stop_k = stop_par[1]

@@ -146,6 +146,67 @@ def contact_newton_matrix(
     return np.ascontiguousarray(np.linalg.inv(np.eye(nwd) - J))
 
 
+@numba.njit(cache=True, inline="always", fastmath={"reassoc", "contract"})
+def _wheelset_block(theta, Khat_inv, ws_dofs):  # noqa: ANN001, ANN202
+    """θ·G_ws: θ times K̂⁻¹ restricted to the wheelset rows and columns (both kernels)."""
+    nwd = ws_dofs.shape[0]
+    thGws = np.empty((nwd, nwd))
+    for i in range(nwd):
+        for j in range(nwd):
+            thGws[i, j] = theta * Khat_inv[ws_dofs[i], ws_dofs[j]]
+    return thGws
+
+
+@numba.njit(cache=True, inline="always", fastmath={"reassoc", "contract"})
+def _csr(C):  # noqa: ANN001, ANN202
+    """C in CSR form (row pointers, column indices, values): suspension elements couple few
+    DOFs (both kernels)."""
+    nd = C.shape[0]
+    c_ptr = np.zeros(nd + 1, dtype=np.int64)
+    c_idx = np.zeros(nd * nd, dtype=np.int64)
+    c_val = np.zeros(nd * nd)
+    nnz = 0
+    for i in range(nd):
+        for j in range(nd):
+            if C[i, j] != 0.0:
+                c_idx[nnz] = j
+                c_val[nnz] = C[i, j]
+                nnz += 1
+        c_ptr[i + 1] = nnz
+    return c_ptr, c_idx, c_val
+
+
+@numba.njit(cache=True, inline="always", fastmath={"reassoc", "contract"})
+def _modal_constants(omega, zeta, theta, a0, a1, a4, a7, a8):  # noqa: ANN001, ANN202, PLR0913
+    """Per bridge mode: 2ζω, 1/k̂ (k̂ = ω² + a0 + a1·2ζω) and the responses of q(t+Δt) and
+    q̇(t+Δt) to the mode's force at t+Δt, a8·a4·θ/k̂ and a7·a4·θ/k̂ (both kernels)."""
+    nm = omega.shape[0]
+    khat_b = np.empty(nm)
+    cq = np.empty(nm)  # d q(t+Δt) / d F(t+Δt)
+    cv = np.empty(nm)  # d q̇(t+Δt) / d F(t+Δt)
+    czw = np.empty(nm)  # 2ζω
+    inv_khat = np.empty(nm)
+    for k in range(nm):
+        khat_b[k] = omega[k] ** 2 + a0 + a1 * 2.0 * zeta[k] * omega[k]
+        czw[k] = 2.0 * zeta[k] * omega[k]
+        inv_khat[k] = 1.0 / khat_b[k]
+        cq[k] = a8 * a4 * theta / khat_b[k]
+        cv[k] = a7 * a4 * theta / khat_b[k]
+    return czw, inv_khat, cq, cv
+
+
+@numba.njit(cache=True, inline="always")
+def _nonzero_modes(obs, start):  # noqa: ANN001, ANN202
+    """The indices k >= ``start`` with obs[k] != 0, and how many (both kernels)."""
+    idx = np.zeros(obs.shape[0], dtype=np.int64)
+    n = 0
+    for k in range(start, obs.shape[0]):
+        if obs[k] != 0.0:
+            idx[n] = k
+            n += 1
+    return idx, n
+
+
 @numba.njit(cache=True)
 def ramp_factor(step: int, ramp_steps: int) -> float:
     if step >= ramp_steps:
@@ -492,24 +553,8 @@ def run_kernel_numba(
     nm = omega.shape[0]
     nll = n_lat_local
 
-    # vehicle: K̂⁻¹ restricted to the wheelset rows and columns
-    thGws = np.empty((nwd, nwd))  # θ·G_ws
-    for i in range(nwd):
-        for j in range(nwd):
-            thGws[i, j] = theta * Khat_inv[ws_dofs[i], ws_dofs[j]]
-
-    # C is sparse (suspension elements couple few DOFs): keep it in CSR form
-    c_ptr = np.zeros(nd + 1, dtype=np.int64)
-    c_idx = np.zeros(nd * nd, dtype=np.int64)
-    c_val = np.zeros(nd * nd)
-    nnz = 0
-    for i in range(nd):
-        for j in range(nd):
-            if C[i, j] != 0.0:
-                c_idx[nnz] = j
-                c_val[nnz] = C[i, j]
-                nnz += 1
-        c_ptr[i + 1] = nnz
+    thGws = _wheelset_block(theta, Khat_inv, ws_dofs)  # θ·G_ws
+    c_ptr, c_idx, c_val = _csr(C)
 
     U = U0.copy()
     Vv = V0.copy()
@@ -517,19 +562,9 @@ def run_kernel_numba(
     q = q_init.copy()
     qd = qd_init.copy()
     qdd = np.zeros(nm)
-    khat_b = np.empty(nm)
-    cq = np.empty(nm)  # d q(t+Δt) / d F(t+Δt)
-    cv = np.empty(nm)  # d q̇(t+Δt) / d F(t+Δt)
-    czw = np.empty(nm)  # 2ζω
-    inv_khat = np.empty(nm)
+    czw, inv_khat, cq, cv = _modal_constants(omega, zeta, theta, a0, a1, a4, a7, a8)
     rng_lo = np.zeros(3, dtype=np.int64)
     rng_hi = np.zeros(3, dtype=np.int64)
-    for k in range(nm):
-        khat_b[k] = omega[k] ** 2 + a0 + a1 * 2.0 * zeta[k] * omega[k]
-        czw[k] = 2.0 * zeta[k] * omega[k]
-        inv_khat[k] = 1.0 / khat_b[k]
-        cq[k] = a8 * a4 * theta / khat_b[k]
-        cv[k] = a7 * a4 * theta / khat_b[k]
 
     Fc = np.zeros((n_cars, nwd))
     Fc_prev = np.zeros((n_cars, nwd))
@@ -579,12 +614,7 @@ def run_kernel_numba(
     # modes that must be integrated every step: lateral ones, and the vertical/torsion modes the
     # observation point sees; the other span modes only while the train is on (or just left)
     # their span — ahead of the train they are at rest and unloaded, behind it nothing reads them
-    obs_modes = np.zeros(nm, dtype=np.int64)
-    n_obs_modes = 0
-    for k in range(n_lat_modes, nm):
-        if obs[k] != 0.0:
-            obs_modes[n_obs_modes] = k
-            n_obs_modes += 1
+    obs_modes, n_obs_modes = _nonzero_modes(obs, n_lat_modes)
     live = np.zeros(nm, dtype=np.int64)
     n_live = 0
     Rh_all = np.zeros((n_cars, nd))
@@ -601,12 +631,7 @@ def run_kernel_numba(
     n_track = track_acc.shape[0]
     half_m = sample_every // 2
     even_m = sample_every % 2 == 0
-    obs_nz = np.zeros(nm, dtype=np.int64)
-    n_obs_nz = 0
-    for k in range(nm):
-        if obs[k] != 0.0:
-            obs_nz[n_obs_nz] = k
-            n_obs_nz += 1
+    obs_nz, n_obs_nz = _nonzero_modes(obs, 0)
     stats = np.zeros(N_STATS)
     stats[0] = -1e300
     qp_now = np.zeros(2 * n_ws)

@@ -402,6 +402,7 @@ class PreparedCase:
         # the bridge alone before the coupled run, for a unit PGA (scaled by each run)
         self._pre_sums = np.zeros((4, self._n_track_all))
         self._pre_state = np.zeros((3, b.n_modes))
+        self._geo: tuple[Any, Any, Any] | None = None  # the geometry table, made at the first run
         if n_c > n_lo:
             self._pre_state[2] = -b.gamma * self._ground_unit[0, 0]
             self._bridge_alone(0, n_c - n_lo, self._lat_modes, self._pre_state, self._pre_sums, 0)
@@ -585,7 +586,7 @@ class PreparedCase:
     def _geometry_table(self) -> tuple[Any, Any, Any]:
         """The case's geometry table (``integrator.geometry_table``), made at the first run and
         filled by it; the same for every run of the case."""
-        table = getattr(self, "_geo", None)
+        table = self._geo
         if table is None:
             b = self.bridge
             nsin = max(b.n_lat_local, b.n_vert, b.n_tors)

@@ -61,16 +61,30 @@ search: {steps: 3}
 RQ = [sys.executable, "-m", "railquake_cli"]
 
 
-def _start_run(study: Path, out: Path, log: Path, *extra: str) -> subprocess.Popen[str]:
-    """``rq run STUDY -o OUT -j 2 --log LOG -q`` as the leader of a process group of its own
-    (its workers join that group, as under ``timeout`` or a batch system)."""
+def _start_group(args: list[str]) -> subprocess.Popen[str]:
+    """``args`` as the leader of a process group of its own (its workers join that group, as
+    under ``timeout`` or a batch system), output captured."""
     return subprocess.Popen(
-        [*RQ, "run", str(study), "-o", str(out), "-j", "2", "--log", str(log), "-q", *extra],
+        args,
         stdin=subprocess.DEVNULL,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
         start_new_session=True,
+    )
+
+
+def _start_run(study: Path, out: Path, log: Path, *extra: str) -> subprocess.Popen[str]:
+    """``rq run STUDY -o OUT -j 2 --log LOG -q`` in a process group of its own."""
+    return _start_group(
+        [*RQ, "run", str(study), "-o", str(out), "-j", "2", "--log", str(log), "-q", *extra]
+    )
+
+
+def _start_dask_run(study: Path, out: Path, address: str) -> subprocess.Popen[str]:
+    """``rq run STUDY -o OUT --backend dask --scheduler ADDRESS`` in a process group of its own."""
+    return _start_group(
+        [*RQ, "run", str(study), "-o", str(out), "--backend", "dask", "--scheduler", address]
     )
 
 
@@ -163,14 +177,7 @@ def test_rq_threshold_under_a_process_group_sigterm_stops_the_same_way(tmp_path)
     out = tmp_path / "thr.h5"
     args = [*RQ, "threshold", str(template), "--speeds", "200,300", "--period", "0.5"]
     args += ["--freqs", "0.5,0.75,1,1.25", "-o", str(out), "-j", "2", "-q"]
-    proc = subprocess.Popen(
-        args,
-        stdin=subprocess.DEVNULL,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        start_new_session=True,
-    )
+    proc = _start_group(args)
     try:
         deadline = time.monotonic() + 240
         while not (out.exists() and _done_in(out) >= 1):
@@ -295,14 +302,7 @@ def test_a_scheduler_port_that_never_answers_exits_2_in_time(tmp_path):
     study = write_study(tmp_path, DASK_STUDY + "execution: {scheduler_timeout_s: 2}\n", "m.yaml")
     out = tmp_path / "mute.h5"
     with _mute_server() as (address, accepted):
-        proc = subprocess.Popen(
-            [*RQ, "run", str(study), "-o", str(out), "--backend", "dask", "--scheduler", address],
-            stdin=subprocess.DEVNULL,
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
-            start_new_session=True,
-        )
+        proc = _start_dask_run(study, out, address)
         try:
             connected = _wait_for_connection(proc, accepted)
             _, err = proc.communicate(timeout=60)
@@ -330,14 +330,7 @@ def test_sigterm_during_the_scheduler_check_ends_it_at_once(tmp_path):
     study = write_study(tmp_path, DASK_STUDY, "t.yaml")  # the default 30 s limit
     out = tmp_path / "term.h5"
     with _mute_server() as (address, accepted):
-        proc = subprocess.Popen(
-            [*RQ, "run", str(study), "-o", str(out), "--backend", "dask", "--scheduler", address],
-            stdin=subprocess.DEVNULL,
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
-            start_new_session=True,
-        )
+        proc = _start_dask_run(study, out, address)
         try:
             _wait_for_connection(proc, accepted)
             time.sleep(0.3)  # inside the wait for the scheduler's answer

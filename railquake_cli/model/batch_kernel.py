@@ -54,11 +54,11 @@ from railquake_cli.model.integrator import (
     S_EXC_WHEEL,
     S_ITER_SUM,
     S_SAMPLES,
-    _csr,
-    _modal_constants,
-    _nonzero_modes,
-    _wheelset_block,
+    csr_rows,
+    modal_constants,
+    nonzero_modes,
     ramp_factor,
+    wheelset_block,
     wilson_constants,
 )
 
@@ -175,11 +175,11 @@ def advance_numba(  # noqa: PLR0912, PLR0913, PLR0915
     even_m = sample_every % 2 == 0
     td = theta * dt
 
-    thGws = _wheelset_block(theta, Khat_inv, ws_dofs)
-    c_ptr, c_idx, c_val = _csr(C)
-    czw, inv_khat, cq, cv = _modal_constants(omega, zeta, theta, a0, a1, a4, a7, a8)
-    obs_modes, n_obs_modes = _nonzero_modes(obs, n_lat_modes)
-    obs_nz, n_obs_nz = _nonzero_modes(obs, 0)
+    thGws = wheelset_block(theta, Khat_inv, ws_dofs)
+    c_ptr, c_idx, c_val = csr_rows(C)
+    czw, inv_khat, cq, cv = modal_constants(omega, zeta, theta, a0, a1, a4, a7, a8)
+    obs_modes, n_obs_modes = nonzero_modes(obs, n_lat_modes)
+    obs_nz, n_obs_nz = nonzero_modes(obs, 0)
     n_stop = stop_g.shape[0]
     stop_clear = stop_par[0]
     stop_k = stop_par[1]

@@ -147,7 +147,7 @@ def contact_newton_matrix(
 
 
 @numba.njit(cache=True, inline="always", fastmath={"reassoc", "contract"})
-def _wheelset_block(theta, Khat_inv, ws_dofs):  # noqa: ANN001, ANN202
+def wheelset_block(theta, Khat_inv, ws_dofs):  # noqa: ANN001, ANN202
     """θ·G_ws: θ times K̂⁻¹ restricted to the wheelset rows and columns (both kernels)."""
     nwd = ws_dofs.shape[0]
     thGws = np.empty((nwd, nwd))
@@ -158,7 +158,7 @@ def _wheelset_block(theta, Khat_inv, ws_dofs):  # noqa: ANN001, ANN202
 
 
 @numba.njit(cache=True, inline="always", fastmath={"reassoc", "contract"})
-def _csr(C):  # noqa: ANN001, ANN202
+def csr_rows(C):  # noqa: ANN001, ANN202
     """C in CSR form (row pointers, column indices, values): suspension elements couple few
     DOFs (both kernels)."""
     nd = C.shape[0]
@@ -177,7 +177,7 @@ def _csr(C):  # noqa: ANN001, ANN202
 
 
 @numba.njit(cache=True, inline="always", fastmath={"reassoc", "contract"})
-def _modal_constants(omega, zeta, theta, a0, a1, a4, a7, a8):  # noqa: ANN001, ANN202, PLR0913
+def modal_constants(omega, zeta, theta, a0, a1, a4, a7, a8):  # noqa: ANN001, ANN202, PLR0913
     """Per bridge mode: 2ζω, 1/k̂ (k̂ = ω² + a0 + a1·2ζω) and the responses of q(t+Δt) and
     q̇(t+Δt) to the mode's force at t+Δt, a8·a4·θ/k̂ and a7·a4·θ/k̂ (both kernels)."""
     nm = omega.shape[0]
@@ -196,7 +196,7 @@ def _modal_constants(omega, zeta, theta, a0, a1, a4, a7, a8):  # noqa: ANN001, A
 
 
 @numba.njit(cache=True, inline="always")
-def _nonzero_modes(obs, start):  # noqa: ANN001, ANN202
+def nonzero_modes(obs, start):  # noqa: ANN001, ANN202
     """The indices k >= ``start`` with obs[k] != 0, and how many (both kernels)."""
     idx = np.zeros(obs.shape[0], dtype=np.int64)
     n = 0
@@ -553,8 +553,8 @@ def run_kernel_numba(
     nm = omega.shape[0]
     nll = n_lat_local
 
-    thGws = _wheelset_block(theta, Khat_inv, ws_dofs)  # θ·G_ws
-    c_ptr, c_idx, c_val = _csr(C)
+    thGws = wheelset_block(theta, Khat_inv, ws_dofs)  # θ·G_ws
+    c_ptr, c_idx, c_val = csr_rows(C)
 
     U = U0.copy()
     Vv = V0.copy()
@@ -562,7 +562,7 @@ def run_kernel_numba(
     q = q_init.copy()
     qd = qd_init.copy()
     qdd = np.zeros(nm)
-    czw, inv_khat, cq, cv = _modal_constants(omega, zeta, theta, a0, a1, a4, a7, a8)
+    czw, inv_khat, cq, cv = modal_constants(omega, zeta, theta, a0, a1, a4, a7, a8)
     rng_lo = np.zeros(3, dtype=np.int64)
     rng_hi = np.zeros(3, dtype=np.int64)
 
@@ -614,7 +614,7 @@ def run_kernel_numba(
     # modes that must be integrated every step: lateral ones, and the vertical/torsion modes the
     # observation point sees; the other span modes only while the train is on (or just left)
     # their span — ahead of the train they are at rest and unloaded, behind it nothing reads them
-    obs_modes, n_obs_modes = _nonzero_modes(obs, n_lat_modes)
+    obs_modes, n_obs_modes = nonzero_modes(obs, n_lat_modes)
     live = np.zeros(nm, dtype=np.int64)
     n_live = 0
     Rh_all = np.zeros((n_cars, nd))
@@ -631,7 +631,7 @@ def run_kernel_numba(
     n_track = track_acc.shape[0]
     half_m = sample_every // 2
     even_m = sample_every % 2 == 0
-    obs_nz, n_obs_nz = _nonzero_modes(obs, 0)
+    obs_nz, n_obs_nz = nonzero_modes(obs, 0)
     stats = np.zeros(N_STATS)
     stats[0] = -1e300
     qp_now = np.zeros(2 * n_ws)

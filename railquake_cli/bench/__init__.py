@@ -1,8 +1,7 @@
 """railquake_cli.bench: the benchmarks behind ``rq bench`` and ``rq bench study``.
 
 - :mod:`~railquake_cli.bench.standard`: the standard train–bridge run (numba kernel, fixed-point
-  iteration and numpy twin in the same invocation), the batched kernel's throughput beside it
-  (:func:`bench_batch`) and :func:`run_all`, what ``rq bench`` prints;
+  iteration and numpy twin in the same invocation) and :func:`run_all`, what ``rq bench`` prints;
 - :mod:`~railquake_cli.bench.measures`: the 15 measures and the response spectrum beside eqsig's;
 - :mod:`~railquake_cli.bench.study`: the study engine (``rq bench study``: throughput, the
   reference grid's estimate, the writer's throughput; where a case's time goes; bisection vs
@@ -17,7 +16,6 @@ nothing below imports it.
 from railquake_cli.bench.measures import bench_measures
 from railquake_cli.bench.standard import (
     STANDARD_RECORD,
-    bench_batch,
     bench_standard_run,
     machine,
     run_all,
@@ -39,7 +37,6 @@ __all__ = [
     "REFERENCE_PERIODS",
     "REFERENCE_SPEEDS",
     "STANDARD_RECORD",
-    "bench_batch",
     "bench_measures",
     "bench_standard_run",
     "bench_study",

@@ -97,48 +97,6 @@ def bench_standard_run(repeats: int = 5, twin_repeats: int = 1) -> dict[str, Any
     }
 
 
-BATCH_LANES = (4, 8, 16)
-"""The batch sizes :func:`bench_batch` tries (the kernel works through lanes four at a time)."""
-
-BATCH_PGAS = (0.05, 0.1, 0.15, 0.2)
-"""Amplitudes of the benchmark's runs (cycled): runs of one case differ in amplitude as a
-bisection's do, so their force iterations converge at different counts."""
-
-
-def bench_batch(
-    lanes: tuple[int, ...] = BATCH_LANES, repeats: int = 1, window_duration_s: float = 20.0
-) -> dict[str, Any]:
-    """Throughput of the batched kernel (model/batch.py): for each R in ``lanes``, R runs of the
-    standard case (amplitudes cycled from :data:`BATCH_PGAS`, run to the end) through one batch of
-    R lanes, against the same runs one at a time with the single-run kernel, in the same
-    invocation, alternated; runs per core-second (one process, one core) of both and their
-    ratio; the R with the highest batched throughput is reported as ``runs``."""
-    from railquake_cli.model.batch import run_batch
-
-    case = standard_case("numba", window_duration_s=window_duration_s)
-    # warm-up (compiles or loads both kernels)
-    case.run(BATCH_PGAS[0], stop_on_exceed=False)
-    run_batch([(case, BATCH_PGAS[0])], stop_on_exceed=False, lanes=4)
-    per_r: dict[str, Any] = {}
-    for R in lanes:
-        runs = [(case, BATCH_PGAS[i % len(BATCH_PGAS)]) for i in range(R)]
-        t_batch: list[float] = []
-        t_single: list[float] = []
-        for _ in range(repeats):
-            t = time.perf_counter()
-            run_batch(runs, stop_on_exceed=False, lanes=R)
-            t_batch.append((time.perf_counter() - t) / R)
-            t = time.perf_counter()
-            for c, pga in runs[: min(R, len(BATCH_PGAS))]:
-                c.run(pga, stop_on_exceed=False)
-            t_single.append((time.perf_counter() - t) / min(R, len(BATCH_PGAS)))
-        b = 1.0 / statistics.median(t_batch)
-        s1 = 1.0 / statistics.median(t_single)
-        per_r[str(R)] = {"runs_per_core_s": b, "single_runs_per_core_s": s1, "speedup": b / s1}
-    best = max(per_r, key=lambda k: per_r[k]["runs_per_core_s"])
-    return {"runs": int(best), **per_r[best], "by_lanes": per_r, "window_s": window_duration_s}
-
-
 def machine() -> dict[str, Any]:
     cpu = platform.processor() or ""
     try:
@@ -162,7 +120,6 @@ def machine() -> dict[str, Any]:
 def run_all(repeats: int = 5) -> dict[str, Any]:
     out: dict[str, Any] = {}
     out.update(bench_standard_run(repeats))
-    out["batch"] = bench_batch()
     from railquake_cli.bench.measures import bench_measures
 
     m = bench_measures()

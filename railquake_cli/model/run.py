@@ -605,7 +605,7 @@ class PreparedCase:
         """What one run at ``pga_g`` starts from: the ground acceleration, velocity and
         displacement of the coupled steps, the track box sums so far (the bridge alone before the
         coupled run), the bridge's hand-off state (q, q̇, q̈) and the train's initial state U0,
-        V0 (:meth:`run`; the batched kernel takes the same, :mod:`railquake_cli.model.batch`)."""
+        V0 (:meth:`run`)."""
         ag = self.ground_accel_mps2(pga_g)
         vg = self._vg_unit * pga_g
         dg = self._dg_unit * pga_g

@@ -9,7 +9,8 @@ import pytest
 
 from railquake_cli.errors import ConfigError
 from railquake_cli.model.params import ModelParams
-from railquake_cli.study.config import config_diff, load_study
+from railquake_cli.study.config import load_study
+from railquake_cli.study.identity import config_diff
 
 BASE = """\
 name: tiny

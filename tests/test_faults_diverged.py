@@ -160,7 +160,8 @@ def test_an_older_file_resumes_with_the_behaviour_it_was_made_with(tmp_path):
     one that writes ``unsafe`` is refused naming the key; one that writes ``fail`` matches."""
     from click.testing import CliRunner
 
-    from railquake_cli.study.config import load_study, search_identity
+    from railquake_cli.study.config import load_study
+    from railquake_cli.study.identity import search_identity
 
     runner = CliRunner()
     study, out = _write(tmp_path, "  on_diverged: fail\n", name="old")

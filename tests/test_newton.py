@@ -99,7 +99,8 @@ def test_files_from_before_the_newton_iteration_can_be_resumed(tmp_path, runner)
     from studies import run_study_text, tiny_study
 
     from railquake_cli.cli.main import cli
-    from railquake_cli.study.config import config_diff, parse_study
+    from railquake_cli.study.config import parse_study
+    from railquake_cli.study.identity import config_diff
 
     text = tiny_study("resume-fp")
     fp = text + "solver:\n  iteration: fixed_point\n"

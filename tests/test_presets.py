@@ -25,7 +25,8 @@ from railquake_cli.model.presets import (
     provenance_of_canonical,
     train_overrides,
 )
-from railquake_cli.study.config import parse_study, running_range_warning, train_provenance
+from railquake_cli.study.config import parse_study
+from railquake_cli.study.provenance import running_range_warning, train_provenance
 from tests.studies import run_study_text, tiny_study
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -16,13 +16,9 @@ from test_engine import TINY, CaseCounter, assert_same_results, write_study
 
 from railquake_cli.cli.main import cli
 from railquake_cli.results import CASE_DONE, CASE_PENDING, read_results
+from railquake_cli.study.case import realization_seed, realization_setup
 from railquake_cli.study.config import load_study
-from railquake_cli.study.engine import (
-    RunOptions,
-    realization_seed,
-    realization_setup,
-    run_study,
-)
+from railquake_cli.study.engine import RunOptions, run_study
 
 K3 = TINY.replace("search: {steps: 3}", "search: {steps: 3, realizations: 3}")
 PER_REALIZATION = ("realization_limit_pga_g", "realization_state", "realization_measures")

@@ -65,7 +65,7 @@ from railquake_cli.model.run import (
 )
 from railquake_cli.records import load_record
 from railquake_cli.results import CASE_DONE
-from railquake_cli.study.engine import CaseTask, run_case
+from railquake_cli.study.case import CaseTask, run_case
 from railquake_cli.study.search import SearchSettings
 
 REFERENCE_MEASURE_TOL = 0.01  # test 1: PV, PD, SdT1, PSD of the engine vs the ODE reference

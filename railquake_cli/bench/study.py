@@ -26,7 +26,7 @@ import numpy as np
 
 def _tasks(study_path: str, n_cases: int, method: str | None = None) -> list[Any]:
     from railquake_cli.study.config import load_study
-    from railquake_cli.study.engine import build_tasks, load_records, task_order
+    from railquake_cli.study.plan import build_tasks, load_records, task_order
 
     study = load_study(study_path)
     tasks = build_tasks(study, load_records(study))
@@ -49,7 +49,7 @@ def overhead(study_path: str, n_cases: int = 6) -> dict[str, Any]:
     from railquake_cli.measures import MEASURE_NAMES, MEASURE_UNITS, intensity_measures
     from railquake_cli.measures.conditioning import condition_motion
     from railquake_cli.results import ResultsWriter
-    from railquake_cli.study.engine import run_case
+    from railquake_cli.study.case import run_case
     from railquake_cli.study.search import find_limit
 
     tasks = _tasks(study_path, n_cases)
@@ -142,7 +142,7 @@ def overhead(study_path: str, n_cases: int = 6) -> dict[str, Any]:
 def methods(study_path: str, n_cases: int = 8) -> dict[str, Any]:
     """Bisection vs Illinois on the same cases and final bracket width."""
     from railquake_cli.results import CASE_CENSORED, CASE_DONE
-    from railquake_cli.study.engine import run_case
+    from railquake_cli.study.case import run_case
 
     out: dict[str, Any] = {"study": study_path}
     limits: dict[str, list[float]] = {}

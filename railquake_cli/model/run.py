@@ -262,6 +262,7 @@ class PreparedCase:
         window_s: tuple[float, float] | None = None,
         tail_s: float = DEFAULT_TAIL_S,
         entry_offset_m: float = 0.0,
+        geometry_table_max_bytes: int | None = None,
     ) -> None:
         params.validate()
         if not (math.isfinite(entry_offset_m) and entry_offset_m >= 0):
@@ -276,6 +277,13 @@ class PreparedCase:
             raise ParameterError(
                 "record: the acceleration must be a finite 1-D array of >= 2 samples"
             )
+        if geometry_table_max_bytes is None:
+            geometry_table_max_bytes = integrator.GEOMETRY_CACHE_MAX_BYTES
+        if not (isinstance(geometry_table_max_bytes, int) and geometry_table_max_bytes >= 0):
+            raise ParameterError(
+                f"geometry_table_max_bytes = {geometry_table_max_bytes!r}: must be an integer >= 0"
+            )
+        self.geometry_table_max_bytes = geometry_table_max_bytes
         self.params = params
         self.speed_kmh = float(speed_kmh)
         self.period_s = float(period_s)
@@ -591,7 +599,9 @@ class PreparedCase:
             b = self.bridge
             nsin = max(b.n_lat_local, b.n_vert, b.n_tors)
             n_ws = self.params.train.cars * self._ws_x.size
-            table = integrator.geometry_table(self.n_steps, n_ws, nsin)
+            table = integrator.geometry_table(
+                self.n_steps, n_ws, nsin, self.geometry_table_max_bytes
+            )
             self._geo = table
         return table
 
@@ -717,12 +727,23 @@ def prepare_case(
     window_s: tuple[float, float] | None = None,
     tail_s: float = DEFAULT_TAIL_S,
     entry_offset_m: float = 0.0,
+    geometry_table_max_bytes: int | None = None,
 ) -> PreparedCase:
     """Set up one case (record, speed, T1, window, tail); see :class:`PreparedCase`.
     ``entry_offset_m`` moves the train's starting position forward along the bridge [m] (the
-    entry phase of a realization)."""
+    entry phase of a realization); ``geometry_table_max_bytes`` caps the case's geometry table
+    (``integrator.geometry_table``; None: ``integrator.GEOMETRY_CACHE_MAX_BYTES``, 0: no table),
+    which changes no result."""
     return PreparedCase(
-        params, record_accel_g, record_dt_s, speed_kmh, period_s, window_s, tail_s, entry_offset_m
+        params,
+        record_accel_g,
+        record_dt_s,
+        speed_kmh,
+        period_s,
+        window_s,
+        tail_s,
+        entry_offset_m,
+        geometry_table_max_bytes,
     )
 
 

@@ -34,7 +34,7 @@ drawn records' limit-state values (censored and failed cases stay out, as in :mo
   holds zero tie with the leader within noise (:meth:`CovBootstrap.band_ties`).
 * **Realizations** (``realizations``: a :class:`RealizationSample`, studies with K > 1): a
   record's value is the measure of the realization whose limit is at the study's quantile of its
-  K limits (the median; :func:`railquake_cli.study.engine.run_case`). Then every resample also
+  K limits (the median; :func:`railquake_cli.study.case.run_case`). Then every resample also
   draws, for each drawn record, K of its realizations with replacement (one draw per drawn
   record, shared by all its speeds, periods and measures, since realization k is one track
   sample for the whole study) and takes that record's value in each case as the measure of the
@@ -90,7 +90,7 @@ class RealizationSample:
     those of the values bootstrapped beside it, in the same order. ``quantile`` is the study's
     ``search.realization_quantile`` (0.5: the median realization); the realization at position
     ⌊q·(K−1)⌋ of the limits sorted (unsafe at zero as 0, ties by realization index) is the one
-    whose measures are the case's value, as in :func:`railquake_cli.study.engine.run_case`.
+    whose measures are the case's value, as in :func:`railquake_cli.study.case.run_case`.
     """
 
     measures: NDArray[np.float64]

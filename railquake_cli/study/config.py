@@ -1,4 +1,4 @@
-"""Study configuration (YAML): schema, validation with ``FILE:LINE`` messages, config hash.
+"""Study configuration (YAML): the schema and its validation with ``FILE:LINE`` messages.
 
 A study file is validated once, here, into a frozen :class:`Study`: the pydantic schema checks
 keys and types (unknown keys are errors), the ``train``/``contact``/``track``/``bridge``/
@@ -8,10 +8,10 @@ a :class:`~railquake_cli.errors.ConfigError` reading ``FILE:LINE: key.path: what
 expected`` (the line from a node-tracking YAML compose, :mod:`railquake_cli.study.yamlmap`).
 Every key and default is documented in ``docs/config.md``.
 
-The config hash is the sha256 of a canonical JSON of what determines the results: the validated
-sections with every default filled in, the resolved record list and the effective model
-parameters and measure options (``name`` and ``execution`` are left out: they do not change any
-number). The canonical JSON is stored in the results file, so a resume can name what changed.
+The study's identity (the canonical JSON of what determines its numbers, and its hash) is
+:mod:`railquake_cli.study.identity`; the train's provenance (preset, overrides, running range) is
+:mod:`railquake_cli.study.provenance`. What a run needs beyond the file (the records loaded, the
+search settings, every case's task) is resolved once by :mod:`railquake_cli.study.plan`.
 """
 
 from __future__ import annotations
@@ -19,7 +19,6 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import hashlib
-import json
 import math
 import re
 from collections.abc import Mapping, Sequence
@@ -27,11 +26,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
-import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from railquake_cli.errors import ConfigError, InputError, ParameterError
+from railquake_cli.study.identity import canonical_json
 from railquake_cli.study.yamlmap import (
     KeyPath,
     Loader,
@@ -258,6 +257,10 @@ class ExecutionConfig(_Strict):
     progress_every_cases: int = Field(default=10, ge=1)
     progress_every_s: float = Field(default=60.0, gt=0)
     max_cases: int = Field(default=DEFAULT_MAX_CASES, ge=1)
+    geometry_table_max_mib: float = Field(default=256.0, ge=0, le=1 << 20)
+    """The largest geometry table one case keeps [MiB] (per worker: the positions, sines and
+    irregularity of every wheelset at every step, shared by the case's runs; 0: none). It changes
+    no result, only memory and speed (docs/config.md, ``execution``)."""
 
 
 class StudyConfig(_Strict):
@@ -544,50 +547,6 @@ def _preset_params(name: Any, src: Source) -> Any:
         raise src.error(("train", "preset"), str(exc)) from None
 
 
-def train_preset_name(config: StudyConfig) -> str:
-    """The train preset a study runs (``train.preset``, default ``crh2-liu2021``)."""
-    from railquake_cli.model.presets import DEFAULT_PRESET
-
-    return str(config.train.get("preset") or DEFAULT_PRESET)
-
-
-def train_provenance(study: Study) -> dict[str, Any]:
-    """What a results file records of the train (docs/results-format.md, ``train_preset``):
-    the preset, every preset field the study overrides with its value, the preset's running
-    range and, when the study's speeds exceed it, the warning ``rq run`` gave."""
-    from railquake_cli.model.presets import load_preset, train_overrides
-
-    preset = load_preset(train_preset_name(study.config))
-    return {
-        "preset": preset.name,
-        "overrides": train_overrides(study.params, preset),
-        "running_range_kmh": preset.running_range_kmh,
-        "running_range_warning": running_range_warning(study),
-    }
-
-
-def running_range_warning(study: Study) -> str | None:
-    """One line when the study's speeds exceed its train preset's running range (DESIGN §2.1:
-    beyond it the limits would measure the train's hunting, not the earthquake); None within."""
-    from railquake_cli.model.presets import load_preset, train_overrides
-
-    preset = load_preset(train_preset_name(study.config))
-    above = [v for v in study.speeds_kmh if v > preset.running_range_kmh + 1e-9]
-    if not above:
-        return None
-    changed = train_overrides(study.params, preset)
-    note = (
-        f"; the study overrides {len(changed)} of its fields, so the range is the packaged preset's"
-        if changed
-        else ""
-    )
-    return (
-        f"speeds {', '.join(f'{v:g}' for v in above)} km/h exceed the running range of train "
-        f"preset {preset.name} ({preset.running_range_kmh:g} km/h): there the limits may measure "
-        f"the train's hunting, not the earthquake (rq train stability {preset.name}){note}"
-    )
-
-
 def _parameter_error(exc: ParameterError, section: str, src: Source) -> ConfigError:
     text = str(exc)
     match = _PARAM_MESSAGE.match(text)
@@ -768,145 +727,3 @@ def _selection_ids(
     except (InputError, TypeError, ValueError) as exc:
         raise src.error(where + ("selection",), str(exc)) from None
     return list(chosen.ids)
-
-
-# --------------------------------------------------------------------------------------------
-# canonical form, hash, diff
-
-
-def canonical_json(
-    config: StudyConfig,
-    records: Sequence[StudyRecord],
-    params: Any,
-    options: Any,
-    speeds: Sequence[float],
-    periods: Sequence[float],
-) -> str:
-    """The canonical JSON of everything that determines a study's numbers (sorted keys)."""
-    doc: dict[str, Any] = {
-        "speeds_kmh": list(speeds),
-        "periods_s": list(periods),
-        "records": [f"{r.source}/{r.meta.id}" for r in records],
-        "search": search_identity(config.search),
-        "window": config.window.model_dump(mode="json", exclude={"preroll_s"}),
-        "measures": measures_identity(config.measures),
-        "measure_options": dataclasses.asdict(options),
-        "model": dataclasses.asdict(params),
-    }
-    # results files written before solver.iteration existed used the fixed-point iteration: a
-    # study that asks for it explicitly hashes as they do, so that they can be resumed
-    solver = doc["model"].get("solver", {})
-    if solver.get("iteration") == "fixed_point":
-        del solver["iteration"]
-    return json.dumps(plain_json(doc), sort_keys=True, separators=(",", ":"), allow_nan=True)
-
-
-def search_identity(s: SearchConfig) -> dict[str, Any]:
-    """The ``search:`` section as the identity holds it: ``on_diverged`` only when it is
-    ``unsafe`` (a results file written before the key existed failed a diverged run's case, so
-    ``fail`` hashes as that file does)."""
-    doc = s.model_dump(mode="json")
-    if s.on_diverged == "fail":
-        doc.pop("on_diverged", None)
-    return doc
-
-
-def as_file_was_made(study: Study, file_canonical: str) -> Study | None:
-    """The study as a results file written before ``search.on_diverged`` existed was made: with
-    ``on_diverged: fail``, when the file's identity has no ``search.on_diverged`` and the study
-    leaves the key at its default (an explicit value is the study's own, and must match); None
-    otherwise. ``rq run`` resumes such a file with it (docs/config.md, ``search``)."""
-    try:
-        old = json.loads(file_canonical) if file_canonical else {}
-    except json.JSONDecodeError:
-        return None
-    search = old.get("search") if isinstance(old, dict) else None
-    if not isinstance(search, dict) or "on_diverged" in search:
-        return None
-    if "on_diverged" in study.config.search.model_fields_set or (
-        study.config.search.on_diverged == "fail"
-    ):
-        return None
-    config = study.config.model_copy(
-        update={"search": study.config.search.model_copy(update={"on_diverged": "fail"})}
-    )
-    canonical = canonical_json(
-        config,
-        study.records,
-        study.params,
-        study.measure_options,
-        study.speeds_kmh,
-        study.periods_s,
-    )
-    return dataclasses.replace(
-        study,
-        config=config,
-        canonical=canonical,
-        sha256=hashlib.sha256(canonical.encode("utf-8")).hexdigest(),
-    )
-
-
-def measures_identity(m: MeasuresConfig) -> dict[str, Any]:
-    default = MeasuresConfig()
-    doc = m.model_dump(mode="json")
-    for key in MEASURE_DEFINITION_KEYS:
-        if getattr(m, key) == getattr(default, key):
-            doc.pop(key, None)
-    return doc
-
-
-def plain_json(obj: Any) -> Any:
-    if isinstance(obj, dict):
-        return {str(k): plain_json(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [plain_json(v) for v in obj]
-    if isinstance(obj, np.generic):
-        return obj.item()
-    return obj
-
-
-def config_diff(old_canonical: str, new_canonical: str, limit: int = 6) -> list[str]:
-    """Human-readable differences between two canonical configs (key path: old -> new)."""
-    try:
-        old = json.loads(old_canonical) if old_canonical else {}
-    except json.JSONDecodeError:
-        old = {}
-    new = json.loads(new_canonical)
-    out: list[str] = []
-    old_recs, new_recs = old.get("records", []), new.get("records", [])
-    if old_recs != new_recs:
-        added = [r for r in new_recs if r not in old_recs]
-        removed = [r for r in old_recs if r not in new_recs]
-        parts = []
-        if added:
-            parts.append(f"added {', '.join(added[:3])}{' ...' if len(added) > 3 else ''}")
-        if removed:
-            parts.append(f"removed {', '.join(removed[:3])}{' ...' if len(removed) > 3 else ''}")
-        out.append("records: " + ("; ".join(parts) if parts else "order changed"))
-    flat_old = _flatten({k: v for k, v in old.items() if k != "records"})
-    flat_new = _flatten({k: v for k, v in new.items() if k != "records"})
-    for key in sorted(set(flat_old) | set(flat_new)):
-        if key.startswith("measure_options.") and key.replace("measure_options.", "measures.") in (
-            set(flat_old) | set(flat_new)
-        ):
-            continue
-        a, b = flat_old.get(key, "(absent)"), flat_new.get(key, "(absent)")
-        if a != b:
-            out.append(f"{key}: {_short(a)} -> {_short(b)}")
-    if len(out) > limit:
-        out = out[:limit] + [f"... and {len(out) - limit} more"]
-    return out
-
-
-def _flatten(obj: Any, prefix: str = "") -> dict[str, Any]:
-    if isinstance(obj, dict):
-        out: dict[str, Any] = {}
-        for k, v in obj.items():
-            out.update(_flatten(v, f"{prefix}.{k}" if prefix else str(k)))
-        return out
-    return {prefix: obj}
-
-
-def _short(value: Any) -> str:
-    text = json.dumps(value) if not isinstance(value, str) else value
-    return text if len(text) <= 40 else text[:37] + "..."

@@ -177,11 +177,8 @@ def remeasure(
 
     from railquake_cli.measures.definition import STORED_MEASURES
     from railquake_cli.results.reader import read_results
-    from railquake_cli.study.config import (
-        measure_definition,
-        measure_options_of,
-        measures_identity,
-    )
+    from railquake_cli.study.config import measure_definition, measure_options_of
+    from railquake_cli.study.identity import measures_identity
 
     t0 = time.perf_counter()
     source, out = Path(source), Path(out)
@@ -254,7 +251,7 @@ def remeasure(
 
 
 def _new_canonical(old: str, measures_doc: dict[str, Any], options: Any) -> str:
-    from railquake_cli.study.config import plain_json
+    from railquake_cli.study.identity import plain_json
 
     try:
         doc = json.loads(old) if old else {}

@@ -94,7 +94,7 @@ def simulate_one(
     total = (acc.size - 1) * dt
     if window_start_s is None:
         from railquake_cli.study.config import WindowConfig
-        from railquake_cli.study.engine import criterion_window
+        from railquake_cli.study.plan import criterion_window
 
         w = window_cfg if window_cfg is not None else WindowConfig()
         if duration_s is not None and w.start_s is not None:

@@ -22,7 +22,7 @@ from typing import Any
 
 from railquake_cli.errors import RunFailure
 from railquake_cli.study.config import load_study
-from railquake_cli.study.engine import build_tasks, load_records
+from railquake_cli.study.plan import build_tasks, load_records
 from railquake_cli.study.search import find_limit
 
 LADDER_G = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0)

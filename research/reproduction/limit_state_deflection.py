@@ -43,7 +43,7 @@ def rerun_limit_states(
     import pandas as pd
 
     from railquake_cli.study.config import load_study
-    from railquake_cli.study.engine import build_tasks, load_records
+    from railquake_cli.study.plan import build_tasks, load_records
 
     study = load_study(study_path)
     records = load_records(study)

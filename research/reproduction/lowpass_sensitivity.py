@@ -23,7 +23,7 @@ def lowpass_sensitivity(study_path: str, results_path: str, speed_kmh: float) ->
     from railquake_cli.results import CASE_DONE, read_results
     from railquake_cli.results.schema import as_stored
     from railquake_cli.study.config import load_study
-    from railquake_cli.study.engine import build_tasks, load_records
+    from railquake_cli.study.plan import build_tasks, load_records
 
     study = load_study(study_path)
     res = read_results(results_path)

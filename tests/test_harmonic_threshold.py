@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from railquake_cli import G_MPS2
-from railquake_cli.model.run import ground_velocity_displacement
+from railquake_cli.model.track_record import ground_velocity_displacement
 from railquake_cli.records import load_record
 from research.harmonic import threshold as ht
 

@@ -137,7 +137,7 @@ def test_narrow_band_is_reproducible_per_seed_and_its_energy_lies_in_the_band():
     assert power[inside].sum() / power.sum() > 0.95
     # the ground ends at rest: the acceleration integrates to no velocity and no displacement
     from railquake_cli import G_MPS2
-    from railquake_cli.model.run import ground_velocity_displacement
+    from railquake_cli.model.track_record import ground_velocity_displacement
 
     v, d = ground_velocity_displacement(a * G_MPS2, DT_S)
     # (up to the integration's O(dt²) error: the sampled second derivative, not a sine's)

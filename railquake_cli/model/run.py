@@ -45,90 +45,16 @@ from railquake_cli.model import integrator
 from railquake_cli.model.bridge import BridgeModel, build_bridge, spans_needed
 from railquake_cli.model.contact import contact_vector
 from railquake_cli.model.params import ModelParams
-
-TRACK_DT_MAX_S = 0.005
-"""Largest sample interval of the returned track-surface acceleration [s] (Nyquist >= 100 Hz)."""
+from railquake_cli.model.track_record import (
+    TRACK_DT_MAX_S,
+    TrackRecord,
+    box_average,
+    ground_velocity_displacement,
+)
 
 DEFAULT_TAIL_S = 8.0
 """Free-vibration tail after the record's last sample [s]: twice the longest default spectrum
 period (4 s), so every oscillator of the spectra completes two cycles after the shaking."""
-
-
-@dataclass(frozen=True)
-class TrackRecord:
-    """A limit state's whole-record track-surface lateral absolute motion at the observation point.
-
-    Sample i is at record time ``i·dt_s`` (i = 0 is the record's first sample); the last
-    ``round(tail_s / dt_s)`` samples are the free-vibration tail after the record.
-
-    Attributes
-    ----------
-    accel_mps2, velocity_mps, displacement_m : (n,) absolute acceleration [m/s²], velocity [m/s]
-        and displacement [m] (ground + bridge relative)
-    dt_s : sample interval [s]
-    window_s : the criterion window (t0, t1) [s]
-    coupled_s : the coupled train–bridge segment (start, end) [s] (start < 0: before the record)
-    tail_s : the free-vibration tail [s]
-    ground_accel_mps2, ground_velocity_mps, ground_displacement_m : (n,) the ground's own motion
-        at the same samples, averaged over each sample interval as the track's is (so the
-        track's motion minus these is the bridge's relative motion, its own deformation)
-    """
-
-    accel_mps2: NDArray[np.float64]
-    velocity_mps: NDArray[np.float64]
-    displacement_m: NDArray[np.float64]
-    dt_s: float
-    window_s: tuple[float, float]
-    coupled_s: tuple[float, float]
-    tail_s: float
-    ground_accel_mps2: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
-    ground_velocity_mps: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
-    ground_displacement_m: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
-
-    @property
-    def relative(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """The bridge's relative motion at the observation point (track minus ground):
-        acceleration [m/s²], velocity [m/s], displacement [m]."""
-        return (
-            self.accel_mps2 - self.ground_accel_mps2,
-            self.velocity_mps - self.ground_velocity_mps,
-            self.displacement_m - self.ground_displacement_m,
-        )
-
-
-def box_average(values: NDArray[np.float64], every: int, n_track: int) -> NDArray[np.float64]:
-    """Rows of per-step ``values`` (step s at column s of the whole grid) averaged over each
-    track sample exactly as the kernels' box sums do (``integrator._box_add``: step s goes to
-    sample (s + every//2) // every, split half-half between two samples on a boundary when
-    ``every`` is even): (rows, n_track)."""
-    u = np.arange(values.shape[1]) + every // 2
-    k = u // every
-    wt = np.ones(u.size)
-    split = (u % every == 0) if every % 2 == 0 else np.zeros(u.size, dtype=bool)
-    wt[split] = 0.5
-    ks = np.concatenate([k, k[split] - 1])
-    ws = np.concatenate([wt, wt[split]])
-    vals = np.concatenate([values, values[:, split]], axis=1)
-    keep = (ks >= 0) & (ks < n_track)
-    ks, ws, vals = ks[keep], ws[keep], vals[:, keep]
-    wsum = np.bincount(ks, weights=ws, minlength=n_track)
-    out = np.vstack([np.bincount(ks, weights=ws * row, minlength=n_track) for row in vals])
-    return out / np.where(wsum > 0, wsum, 1.0)
-
-
-def ground_velocity_displacement(
-    accel: NDArray[np.float64], dt_s: float
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Velocity and displacement from rest of an acceleration linear between samples (exact):
-    v₁ = v₀ + Δt(a₀ + a₁)/2, d₁ = d₀ + Δt·v₀ + Δt²(2a₀ + a₁)/6 (the Wilson-θ/linear-acceleration
-    update relations)."""
-    a = np.asarray(accel, dtype=np.float64)
-    v = np.zeros(a.size)
-    d = np.zeros(a.size)
-    if a.size > 1:
-        v[1:] = np.cumsum(0.5 * dt_s * (a[1:] + a[:-1]))
-        d[1:] = np.cumsum(dt_s * v[:-1] + dt_s * dt_s / 6.0 * (2.0 * a[:-1] + a[1:]))
-    return v, d
 
 
 @dataclass(frozen=True)

@@ -36,7 +36,7 @@ def ground_motion_at(
     import math
 
     from railquake_cli import G_MPS2
-    from railquake_cli.model.run import TRACK_DT_MAX_S, ground_velocity_displacement
+    from railquake_cli.model.track_record import TRACK_DT_MAX_S, ground_velocity_displacement
 
     r = max(1, int(math.ceil(rec_dt / TRACK_DT_MAX_S - 1e-9)))
     m = r * max(1, int(math.ceil(rec_dt / (r * solver_dt) - 1e-9)))

@@ -311,36 +311,52 @@ def test_second_sample_claims_of_the_grid_against_part_of_itself_and_a_noisier_c
     assert table.count("\n") == len(rows2) + 1 and "| C2a |" in table
 
 
-def test_paired_leaders_ties_a_copy_and_separates_a_noisier_measure():
-    """The paired bootstrap of COV differences: a measure that is the leader's values times a
-    constant has the same COV on every resample (difference 0: tied); one with log-normal
-    noise on top scatters more on every resample (interval above zero: disagree); the paper's
-    measure as the leader agrees. The verdicts follow the tie rule of stats.tie_verdict."""
-    from research.reproduction.stats import Bootstrap, paired_leaders, record_cov, tie_verdict
+def test_leader_rows_are_the_librarys_paired_rule():
+    """The reproduction's leaders and ranking claims decide by the library's paired rule
+    (railquake_cli.reduce.paired): each candidate's interval and verdict against the leader
+    are paired_cov_difference's, small-sample expansion included (wider than the plain
+    percentile interval); a constant multiple of the leader ties (difference 0 on every
+    resample), a noisier copy is worse (tie_verdict: disagree); fewer than 5 records: cannot
+    tell. Bootstrap's record draws for a seed are the library's, so the claims' other
+    intervals come from the same resamples."""
+    from railquake_cli.reduce.bootstrap import resampled_covs
+    from railquake_cli.reduce.paired import TIE, WORSE, paired_cov_difference
+    from research.reproduction.stats import Bootstrap, leader_rows, record_cov, tie_verdict
 
     rng = np.random.default_rng(5)
-    base = rng.lognormal(0.0, 0.3, size=(44, 1, 1))
+    base = rng.lognormal(0.0, 0.3, size=(44, 2, 1))
     noisy = base * rng.lognormal(0.0, 0.5, size=base.shape)
     close = base * rng.lognormal(0.0, 0.02, size=base.shape)
-    v = np.concatenate([base, 2.0 * base, noisy, close], axis=-1)  # (rec, 1 speed, measures)
-    v = v[:, :, None, :]  # one period
+    v = np.concatenate([base, 2.0 * base, noisy, close], axis=-1)[:, :, None, :]  # 2 speeds
     names = ["A", "B", "C", "D"]
-    boot = Bootstrap(v, 400, 1)
-    cov, draws = boot.covs()
-    assert np.allclose(cov, record_cov(v))
-    point = cov[0, 0]
-    rows = paired_leaders(point, draws[:, 0, 0], names, names)
+    rows = leader_rows(v, names, names, n_boot=400, seed=1)
     by = {r["measure"]: r for r in rows}
-    assert rows[0]["measure"] in ("A", "B", "D") and rows[0]["diff"] == 0.0
-    # B is A scaled: the same COV on every resample, so the same difference to the leader
-    assert by["B"]["tied"] and abs(by["B"]["diff"] - by["A"]["diff"]) < 1e-12
-    assert not by["C"]["tied"] and by["C"]["ci90"][0] > 0
-    assert by["C"]["diff"] == pytest.approx(point[2] - point[names.index(rows[0]["measure"])])
-    assert tie_verdict(rows, "C") == "disagree"
-    assert tie_verdict(rows, rows[0]["measure"]) == "agree"
-    assert tie_verdict(rows, "D") in ("agree", "tie within noise")
-    # a candidate list keeps others out: without A, B and D, C leads
-    assert paired_leaders(point, draws[:, 0, 0], names, ["C"])[0]["measure"] == "C"
+    lead = rows[0]["measure"]
+    assert lead in ("A", "B", "D") and rows[0]["diff"] == 0.0 and rows[0]["tied"]
+    for r in rows[1:]:
+        i, j = names.index(r["measure"]), names.index(lead)
+        d = paired_cov_difference(v[..., i], v[..., j], 400, 1, 0.9)
+        assert r["ci90"] == [pytest.approx(d.lo, abs=1e-15), pytest.approx(d.hi, abs=1e-15)]
+        assert r["diff"] == pytest.approx(d.observed, abs=1e-15)
+        assert r["versus_leader"] == d.verdict and r["tied"] == (d.verdict == TIE)
+    assert by["C"]["versus_leader"] == WORSE and tie_verdict(rows, "C") == "disagree"
+    if lead != "B":  # B is A scaled: the same COV on every resample
+        assert by["B"]["versus_leader"] == TIE and tie_verdict(rows, "B") == "tie within noise"
+    assert tie_verdict(rows, lead) == "agree"
+    # the expansion: the interval holds the plain 5–95 % percentile interval of the same draws
+    boot = Bootstrap(v, 400, 1)
+    cov = lambda w: np.nanmean(record_cov(w), axis=(0, 1))  # noqa: E731
+    draws = np.array([cov(v[i]) for i in boot.idx])
+    plain = np.percentile(draws[:, 2] - draws[:, names.index(lead)], [5, 95])
+    assert by["C"]["ci90"][0] < plain[0] and by["C"]["ci90"][1] > plain[1]
+    # the same record draws
+    lib = np.concatenate(list(resampled_covs(v.reshape(44, -1), 400, 1)))
+    assert np.allclose(lib, np.array([record_cov(v[i]).ravel() for i in boot.idx]), rtol=1e-12)
+    # a candidate list keeps others out: C alone leads; four records: too few
+    assert leader_rows(v, names, ["C"])[0]["measure"] == "C"
+    few = leader_rows(v[:4], names, names, n_boot=50)
+    assert all(r["ci90"] == [None, None] for r in few[1:])
+    assert tie_verdict(few, few[1]["measure"]) == "cannot tell"
 
 
 @pytest.mark.skipif(not (DOCS / "claims.json").is_file(), reason="no committed reproduction")

@@ -4,7 +4,6 @@ docstring); the same claims on a second record sample beside the reference grid'
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Sequence
 from typing import Any
 
@@ -18,7 +17,7 @@ from research.reproduction.stats import (
     Bootstrap,
     done_values,
     finite_or_none,
-    paired_leaders,
+    leader_rows,
     record_cov,
     side_verdict,
     slope,
@@ -57,28 +56,24 @@ RANKING_STATISTIC = (
 
 
 def ranking_claim(
-    boot: Bootstrap,
+    v: NDArray[np.float64],
     speeds: NDArray[np.float64],
     ks: NDArray[np.int64],
     names: Sequence[str],
     paper: str,
+    n_boot: int = N_BOOT,
+    seed: int = SEED,
 ) -> dict[str, Any]:
-    """A claim "``paper`` is the best measure" at the periods ``ks``: the mean COV of each of
-    the paper's 15 over all speeds and those periods, on the records and on every resample of
-    them (the same resamples for every measure: a paired bootstrap); the difference of the
-    paper's measure to rq's leader with its 90 % interval (``value``, ``ci90``), the verdict
-    (:func:`~.stats.tie_verdict`), the measures tied within noise with the leader, and the
-    same difference over the speeds below 400 km/h (the train's hunting speed) where the grid
-    has both."""
-
-    cov, cov_draws = boot.covs()
+    """A claim "``paper`` is the best measure" at the periods ``ks`` of the per-record values
+    ``v`` (rec, speed, period, measure): the mean COV of each of the paper's 15 over all speeds
+    and those periods, and the library's paired rule (:func:`~.stats.leader_rows`) on the
+    difference of the paper's measure to rq's leader: its 90 % interval (``value``,
+    ``ci90``), the verdict (:func:`~.stats.tie_verdict`), the measures tied within noise with
+    the leader, and the same difference over the speeds below 400 km/h (the train's hunting
+    speed) where the grid has both."""
 
     def leaders(sel: NDArray[np.bool_]) -> list[dict[str, Any]]:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN cells
-            point = np.nanmean(cov[sel][:, ks, :], axis=(0, 1))
-            draws = np.nanmean(cov_draws[:, sel][:, :, ks, :], axis=(1, 2))
-        return paired_leaders(point, draws, names, PAPER_MEASURES)
+        return leader_rows(v[:, sel][:, :, ks, :], names, PAPER_MEASURES, n_boot, seed)
 
     every = np.ones(speeds.size, bool)
     rows = leaders(every)
@@ -169,9 +164,9 @@ def claims(res: Any, n_boot: int = N_BOOT, seed: int = SEED) -> list[dict[str, A
         "agree" if float(b["lo"]) > 0.1 else "disagree" if float(b["hi"]) < 0.1 else "cannot tell",
         "'many' read as more than 10 %; largest COV "
         f"{np.nanmax(record_cov(v)):.2f}")  # fmt: skip
-    # C6: the paper's bands (Eq. 8), C7: its per-period winners (Figure 8): the paired record
-    # bootstrap of COV(the paper's measure) − COV(rq's least variable of the 15), the mean COV
-    # over all speeds (and the band's periods), as the ranking is made
+    # C6: the paper's bands (Eq. 8), C7: its per-period winners (Figure 8): the library's paired
+    # rule on COV(the paper's measure) − COV(rq's least variable of the 15), the mean COV over
+    # all speeds (and the band's periods), as the ranking is made
     grid = (0.1, 0.3, 0.5, 0.7, 0.9, 1.1, 1.3, 1.5, 1.7, 1.9)
     for lo_p, hi_p, paper in PAPER_BANDS:
         band = [p for p in grid if lo_p <= p <= hi_p]
@@ -182,7 +177,7 @@ def claims(res: Any, n_boot: int = N_BOOT, seed: int = SEED) -> list[dict[str, A
             add(cid, claim, RANKING_STATISTIC, None, "not run yet",
                 f"needs T1 = {', '.join(f'{p:g}' for p in band)} s")  # fmt: skip
             continue
-        row = ranking_claim(boot, speeds, pk(got), names, paper)
+        row = ranking_claim(v, speeds, pk(got), names, paper, n_boot, seed)
         missing = need(band)
         verdict = row.pop("verdict")
         add(cid, claim, RANKING_STATISTIC + " (speeds × the band's periods)", None,
@@ -196,7 +191,7 @@ def claims(res: Any, n_boot: int = N_BOOT, seed: int = SEED) -> list[dict[str, A
         if round(p, 6) not in have:
             add(cid, claim, RANKING_STATISTIC, None, "not run yet")
             continue
-        row = ranking_claim(boot, speeds, pk([p]), names, paper)
+        row = ranking_claim(v, speeds, pk([p]), names, paper, n_boot, seed)
         verdict = row.pop("verdict")
         add(cid, claim, RANKING_STATISTIC, None, verdict, **row)
     # C3b: HI's COV increases beyond 0.5 s
@@ -409,15 +404,14 @@ def leaders(
     """Per period of ``res`` and per recommended band (``bands``: ``rq rank``'s, each with
     ``from_s``, ``to_s``, ``measure``, ``periods_s``), the paper's 15 by mean COV over the speeds
     (and the band's periods), the least variable first, and those tied with it within noise —
-    the paired record bootstrap of :func:`ranking_claim` (the same resamples as
+    the library's paired rule, as in :func:`ranking_claim` (the same resamples as
     :func:`claims`: the numbers are the claims table's); over all speeds, as the ranking and the
     claims are made, and over the speeds below 400 km/h beside it. A band's ``recommended`` are
     the measures tied with the period's leader at every period of the band (the ranking is made
     per period; pooled over the band's periods, the band's mean COV, a small but consistent
     edge can be told from zero where no single period tells it: both are given); where no
     measure is, those tied on the band's mean COV."""
-    boot = Bootstrap(done_values(res), n_boot, seed)
-    cov, cov_draws = boot.covs()
+    v = done_values(res)
     names = list(res.measures)
     speeds = np.asarray(res.speeds_kmh, dtype=float)
     periods = np.round(np.asarray(res.periods_s, dtype=float), 6)
@@ -428,11 +422,7 @@ def leaders(
     def rows(ks: NDArray[np.int64], paper: str | None = None) -> dict[str, Any]:
         out: dict[str, Any] = {}
         for label, sel in selections:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", RuntimeWarning)
-                point = np.nanmean(cov[sel][:, ks, :], axis=(0, 1))
-                draws = np.nanmean(cov_draws[:, sel][:, :, ks, :], axis=(1, 2))
-            r = paired_leaders(point, draws, names, PAPER_MEASURES)
+            r = leader_rows(v[:, sel][:, :, ks, :], names, PAPER_MEASURES, n_boot, seed)
             out[label] = {
                 "leader": r[0]["measure"] if r else None,
                 "tied": [x for x in r if x["tied"]],
@@ -467,7 +457,8 @@ def leaders(
     return {
         "speeds": [label for label, _ in selections],
         "rule": "tied with the leader when the 90 % percentile interval of the paired record "
-        f"bootstrap ({n_boot} resamples, seed {seed}) of the mean-COV difference contains zero",
+        f"bootstrap ({n_boot} resamples, seed {seed}) of the mean-COV difference, with the "
+        "small-sample expansion, holds zero (railquake_cli.reduce.paired, docs/reduce.md)",
         "measures": list(PAPER_MEASURES),
         "periods": per_period,
         "bands": per_band,

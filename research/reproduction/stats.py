@@ -1,6 +1,8 @@
 """Statistics of the per-record values with record-bootstrap intervals: the COV over records,
 least-squares slopes, the seeded record resamples (the same for every statistic), the verdict
-of an interval against the paper's side, and the plain-JSON form of the results."""
+of an interval against the paper's side, the measures against the least variable one by the
+library's paired rule (:func:`leader_rows`: :mod:`railquake_cli.reduce.paired`, whose record
+draws for a seed are :class:`Bootstrap`'s), and the plain-JSON form of the results."""
 
 from __future__ import annotations
 
@@ -11,6 +13,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from railquake_cli.reduce.bootstrap import observed_cov
+from railquake_cli.reduce.paired import BETTER, TIE, WORSE, paired_cov_difference
 from railquake_cli.results import CASE_DONE
 
 N_BOOT = 1000
@@ -51,19 +55,6 @@ class Bootstrap:
         rng = np.random.default_rng(seed)
         n_rec = values.shape[0]
         self.idx = rng.integers(0, n_rec, size=(n, n_rec))
-        self._covs: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
-
-    def covs(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """The COV over records (:func:`record_cov`) on the records and on every resample of
-        them, (v, T, m) and (n, v, T, m): computed once, for the paired comparisons."""
-        if self._covs is None:
-            import warnings
-
-            with np.errstate(invalid="ignore", divide="ignore"), warnings.catch_warnings():
-                warnings.simplefilter("ignore", RuntimeWarning)
-                draws = np.array([record_cov(self.values[i]) for i in self.idx])
-            self._covs = (record_cov(self.values), draws)
-        return self._covs
 
     def __call__(self, stat: Callable[..., Any], level: float = 0.90) -> dict[str, Any]:
         import warnings
@@ -81,59 +72,71 @@ LEVEL = 0.90
 """The two-sided level of every interval of the reproduction."""
 
 
-def paired_leaders(
-    point: NDArray[np.float64],
-    draws: NDArray[np.float64],
+def leader_rows(
+    values: NDArray[np.float64],
     names: Sequence[str],
     candidates: Sequence[str],
+    n_boot: int = N_BOOT,
+    seed: int = SEED,
     level: float = LEVEL,
 ) -> list[dict[str, Any]]:
-    """The paired record bootstrap of COV differences (DESIGN §1 item 5): ``point`` (m,) is a
-    statistic per measure on the records (a mean COV) and ``draws`` (n, m) the same on ``n``
-    record resamples, every measure on the same resampled records. The *leader* is the one of
-    ``candidates`` with the smallest point value; for each candidate, in order of its point
-    value, the difference to the leader's (``diff``), the two-sided ``level`` percentile
-    interval of that difference over the resamples (``ci90``), and ``tied``: true for the
-    leader and for a candidate whose interval contains zero (a *tie within noise*), false when
-    it lies above zero (or cannot be computed)."""
+    """The ``candidates`` against the least variable of them, by the library's paired rule
+    (DESIGN §1.5, :func:`railquake_cli.reduce.paired.paired_cov_difference`; docs/reduce.md).
+
+    ``values`` (n_rec, *cells, m) are the per-record values of the ``names`` (NaN: no part);
+    a measure's statistic is the mean over the cells of its COV over records (NaN when a cell
+    has none). The *leader* is the candidate with the smallest statistic. For each candidate,
+    in order of its statistic: ``mean_cov``, ``diff`` (its statistic minus the leader's),
+    ``ci90`` (the paired record bootstrap's ``level`` interval of that difference, ``n_boot``
+    resamples, ``seed``), ``versus_leader`` (the rule's verdict: ``worse``, ``better``,
+    ``tie within noise``, ``too few records``; ``leader`` for the leader) and ``tied``: true
+    for the leader and for a tie within noise."""
+    x = np.asarray(values, dtype=float)
+    n_rec, n_m = x.shape[0], x.shape[-1]
+    with np.errstate(invalid="ignore"):
+        point = observed_cov(x.reshape(n_rec, -1)).reshape(-1, n_m).mean(axis=0)
     idx = [
         names.index(m) for m in candidates if m in names and math.isfinite(point[names.index(m)])
     ]
     if not idx:
         return []
     lead = min(idx, key=lambda i: float(point[i]))
-    q = (100 * (1 - level) / 2, 100 * (1 + level) / 2)
     out = []
     for i in sorted(idx, key=lambda i: float(point[i])):
-        d = draws[:, i] - draws[:, lead]
-        d = d[np.isfinite(d)]
-        if i == lead or d.size == 0:
-            lo = hi = 0.0 if i == lead else math.nan
+        if i == lead:
+            diff, lo, hi, verdict = 0.0, 0.0, 0.0, LEADER
         else:
-            lo, hi = (float(x) for x in np.percentile(d, q))
+            diff, lo, hi, verdict = paired_cov_difference(
+                x[..., i], x[..., lead], n_boot, seed, level
+            )
         out.append(
             {
                 "measure": names[i],
                 "mean_cov": finite_or_none(point[i]),
-                "diff": finite_or_none(point[i] - point[lead]),
+                "diff": finite_or_none(diff),
                 "ci90": [finite_or_none(lo), finite_or_none(hi)],
-                "tied": bool(i == lead or (math.isfinite(lo) and not lo > 0.0)),
+                "versus_leader": verdict,
+                "tied": verdict in (LEADER, TIE),
             }
         )
     return out
 
 
+LEADER = "leader"
+"""``versus_leader`` of the leader itself in :func:`leader_rows`."""
+
+
 def tie_verdict(rows: Sequence[dict[str, Any]], paper: str) -> str:
-    """The verdict on "``paper`` is the best measure" from :func:`paired_leaders`' rows:
-    ``agree`` when it is the leader itself, ``tie within noise`` when the interval of its COV
-    difference to the leader contains zero, ``disagree`` when it lies above zero (``cannot
-    tell`` where the paper's measure has no value)."""
+    """The verdict on "``paper`` is the best measure" from :func:`leader_rows`' rows (the
+    library's verdict of the paper's measure against the leader, in the claims' words):
+    ``agree`` when it is the leader (or better than it), ``tie within noise`` when tied,
+    ``disagree`` when worse, ``cannot tell`` with too few records or no value."""
     row = next((r for r in rows if r["measure"] == paper), None)
-    if row is None or not rows:
+    if row is None:
         return "cannot tell"
-    if row is rows[0]:
-        return "agree"
-    return "tie within noise" if row["tied"] else "disagree"
+    return {LEADER: "agree", BETTER: "agree", TIE: "tie within noise", WORSE: "disagree"}.get(
+        row["versus_leader"], "cannot tell"
+    )
 
 
 def side_verdict(lo: float, hi: float, side: str, threshold: float = 0.0) -> str:

@@ -96,6 +96,18 @@ def dominant_frequency(x: NDArray[np.float64], dt_s: float) -> float:
     return float(f[int(np.argmax(a[1:])) + 1])
 
 
+def window_rms(dy_m: NDArray[np.float64], step_s: float, start: int = 0) -> list[float]:
+    """The rms of the wheel–rail lateral displacement ``dy_m`` (samples × wheelsets, at
+    ``step_s``) over consecutive :data:`RMS_WINDOW_S` windows from sample ``start``: per window
+    the worst wheelset's [m]. Only whole windows, except one shorter window where not even one
+    fits."""
+    n2 = max(1, int(round(RMS_WINDOW_S / step_s)))
+    return [
+        float(np.sqrt(np.mean(dy_m[i : i + n2] ** 2, axis=0)).max())
+        for i in range(start, max(start + 1, len(dy_m) - n2 + 1), n2)
+    ]
+
+
 def quiet_run(
     params: Any,
     speed_kmh: float,
@@ -103,6 +115,17 @@ def quiet_run(
     duration_s: float = QUIET_DURATION_S,
 ) -> QuietRun:
     """The train on the quiet, irregular bridge at one speed (see the module's docstring)."""
+    return quiet_run_with_histories(params, speed_kmh, period_s, duration_s)[0]
+
+
+def quiet_run_with_histories(
+    params: Any,
+    speed_kmh: float,
+    period_s: float = QUIET_PERIOD_S,
+    duration_s: float = QUIET_DURATION_S,
+) -> tuple[QuietRun, dict[str, NDArray[np.float64]]]:
+    """:func:`quiet_run` and the run's histories (``time_s``, ``wheel_rail_dy_m``, ``Q_N``, ...:
+    :class:`~railquake_cli.model.run.RunResult`), for a study that reads more of the run."""
     from railquake_cli.model.run import prepare_case
 
     dt = 0.01
@@ -113,12 +136,7 @@ def quiet_run(
     h = run.histories or {}
     t, dy, q = h["time_s"], h["wheel_rail_dy_m"], h["Q_N"]
     step = float(t[1] - t[0])
-    n2 = max(1, int(round(RMS_WINDOW_S / step)))
-    half = len(t) // 2
-    rms = [
-        float(np.sqrt(np.mean(dy[i : i + n2] ** 2, axis=0)).max())
-        for i in range(half, max(half + 1, len(t) - n2 + 1), n2)
-    ]
+    rms = window_rms(dy, step, len(t) // 2)
     worst = int(np.argmax(np.abs(dy).max(axis=0)))
     v = speed_kmh / 3.6
     sigma = 0.0
@@ -130,7 +148,7 @@ def quiet_run(
             sigma = max(sigma, float(sliding_rms_band(s, step, v, f0).max()))
     limit = sigma_y_limit_kN(params)
     cycle = max(rms) >= params.contact.flange_clearance_m / math.sqrt(2.0)
-    return QuietRun(
+    quiet = QuietRun(
         speed_kmh=float(speed_kmh),
         max_qp=float(run.max_qp),
         time_of_max_s=float(run.time_of_max_s),
@@ -143,6 +161,7 @@ def quiet_run(
         hunting=bool(sigma > limit or cycle),
         unsafe=bool(run.criterion_exceeded),
     )
+    return quiet, h
 
 
 def stability_report(

@@ -4,46 +4,42 @@ evidence behind docs/reproduction.md's "A finding on the way: the train at 400 k
 
     python -m research.hunting.quiet_track [RECORD] [SPEED ...]
 
-The record only sets the run length (its duration; T1 = 0.3 s, defaults otherwise).
+Each speed is ``rq train stability``'s quiet-bridge run
+(:func:`railquake_cli.study.running.quiet_run_with_histories`: the default preset's 8-car
+train, T1 = 0.3 s) over the record's length (the record sets only that), with the rms of
+every 2-s window of the run (:func:`~railquake_cli.study.running.window_rms`), not only the
+largest one of its second half, to show when the oscillation grows.
 """
 
 from __future__ import annotations
 
 import sys
+from typing import Any
 
-import numpy as np
+PRESET = "crh2-liu2021"  # the defaults (ModelParams())
+PERIOD_S = 0.3
 
 
-def quiet_track(record: str, speeds: list[float]) -> list[dict]:
-    from railquake_cli.model.params import ModelParams
-    from railquake_cli.model.run import prepare_case
+def quiet_track(record: str, speeds: list[float]) -> list[dict[str, Any]]:
     from railquake_cli.records import load_record
+    from railquake_cli.study.running import preset_params, quiet_run_with_histories, window_rms
 
     rec = load_record(record)
+    duration_s = (rec.meta.npts - 1) * rec.meta.dt_s
+    params = preset_params(PRESET)
     out = []
     for v in speeds:
-        case = prepare_case(ModelParams(), rec.accel_g, rec.meta.dt_s, v, 0.3, None)
-        run = case.run(0.0, stop_on_exceed=False, histories=True)
-        h = run.histories or {}
-        t, dy = h["time_s"], h["wheel_rail_dy_m"]
-        step = t[1] - t[0]
-        n2 = int(round(2.0 / step))
-        rms = [
-            float(np.sqrt(np.mean(dy[i : i + n2] ** 2, axis=0)).max() * 1e3)
-            for i in range(0, len(t) - n2, n2)
-        ]
-        w = int(np.argmax(np.abs(dy).max(axis=0)))
-        x = dy[:, w] - dy[:, w].mean()
-        f = np.fft.rfftfreq(x.size, step)
-        peak = float(f[int(np.argmax(np.abs(np.fft.rfft(x))[1:])) + 1])
+        run, h = quiet_run_with_histories(params, v, PERIOD_S, duration_s)
+        t = h["time_s"]
+        rms = window_rms(h["wheel_rail_dy_m"], float(t[1] - t[0]))
         out.append(
             {
                 "speed_kmh": v,
                 "max_qp": run.max_qp,
                 "time_of_max_s": run.time_of_max_s,
-                "rms_dy_mm_per_2s": [round(r, 2) for r in rms],
-                "dominant_hz": peak,
-                "wavelength_m": v / 3.6 / peak,
+                "rms_dy_mm_per_2s": [round(1e3 * r, 2) for r in rms],
+                "dominant_hz": run.dominant_hz,
+                "wavelength_m": v / 3.6 / run.dominant_hz,
             }
         )
     return out

@@ -113,6 +113,32 @@ def test_band_statistics_of_made_up_thresholds(tmp_path):
     loo = [-float(np.std(np.delete(pv, i), ddof=1) / np.mean(np.delete(pv, i))) for i in range(5)]
     assert band["pair_difference_leave_one_out"] == [round(min(loo), 3), round(max(loo), 3)]
     assert cell["compare_band"]["frequencies_hz"] == [0.5, 0.7, 1.0, 1.4]
+    assert cell["compare_band"]["pair_difference_leave_one_out"] is not None
+
+
+def test_the_band_cov_is_the_librarys_rule_and_needs_three_sines(tmp_path):
+    """The band COVs are rq threshold's (threshold_spectra); with three sines in a band a
+    leave-one-out COV would rest on two, which the rule refuses: no leave-one-out range."""
+    import csv
+
+    cols = [ht.COLUMNS[m] for m in ht.MEASURES]
+    with open(tmp_path / "cases.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["record", "speed_kmh", "period_s", "state", "limit_pga_g", *cols])
+        for f in ht.FREQUENCIES_HZ:
+            state = "done" if f in (0.3, 0.5, 0.7, 1.0) else "censored"
+            w.writerow([ht.record_id(f), 250.0, 0.9, state, 0.2 + f,
+                        *[(1.0 + f) ** (q % 3) for q in range(len(cols))]])  # fmt: skip
+    (cell,) = ht.reduce(tmp_path)["band_cov_by_speed"]
+    x = np.array([[(1.0 + f) ** (q % 3) for q in range(len(cols))] for f in (0.3, 0.5, 0.7, 1.0)])
+    assert cell["band"]["cov"] == {
+        m: round(float(np.std(x[:, q], ddof=1) / np.mean(x[:, q])), 3)
+        for q, m in enumerate(ht.MEASURES)
+    }
+    assert cell["band"]["pair_difference_leave_one_out"] is not None
+    assert cell["compare_band"]["frequencies_hz"] == [0.5, 0.7, 1.0]
+    assert cell["compare_band"]["cov"] is not None
+    assert cell["compare_band"]["pair_difference_leave_one_out"] is None
 
 
 @pytest.mark.skipif(not (SENS / "harmonic-resonant").is_dir(), reason="not committed")

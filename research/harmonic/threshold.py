@@ -206,30 +206,55 @@ def _freq(records: Any) -> Any:
     return parts[0] + parts[1] / 10
 
 
-def _cov(x: Any) -> float:
-    return float(x.std(ddof=1) / x.mean())
+def _band_spectra(g: Any, band_hz: tuple[float, float]) -> Any:
+    """The library's threshold spectra (``rq threshold``'s band COV rule,
+    :func:`railquake_cli.reduce.threshold.threshold_spectra`) of one (period, speed)'s done
+    sines ``g`` (rows of cases.csv)."""
+    from railquake_cli.reduce.threshold import threshold_spectra
+    from railquake_cli.results.schema import CASE_DONE
+
+    f = g["freq_hz"].to_numpy(dtype=float)
+    return threshold_spectra(
+        np.zeros(1),
+        f,
+        MEASURES,
+        UNITS,
+        np.full((1, f.size), CASE_DONE),
+        g["limit_pga_g"].to_numpy(dtype=float)[None],
+        g[[COLUMNS[m] for m in MEASURES]].to_numpy(dtype=float)[None],
+        band_hz,
+    )
 
 
 def _band_cell(g: Any, band_hz: tuple[float, float]) -> dict[str, Any]:
     """One (period, speed)'s sines with a limit in ``band_hz``: each measure's COV over the
-    frequencies, the order (duration measures left out), and the COV difference of
-    :data:`PAIR` with its range when one frequency at a time is left out."""
-    g = g[(g["freq_hz"] >= band_hz[0] - 1e-9) & (g["freq_hz"] <= band_hz[1] + 1e-9)]
-    cols = COLUMNS
-    out: dict[str, Any] = {"frequencies_hz": [float(f) for f in g["freq_hz"]]}
-    if len(g) < 3:
+    frequencies (the library's rule, :func:`_band_spectra`), the order (duration measures left
+    out), and the COV difference of :data:`PAIR` with its range when one frequency at a time is
+    left out (None where a sine left out leaves too few for a band COV)."""
+    from railquake_cli.reduce.threshold import MIN_BAND_FREQUENCIES
+
+    sp = _band_spectra(g, band_hz)
+    freqs = sp.band_frequencies_hz(0)
+    out: dict[str, Any] = {"frequencies_hz": freqs}
+    if len(freqs) < MIN_BAND_FREQUENCIES:
         return {**out, "cov": None}
-    cov = {m: round(_cov(g[cols[m]]), 3) for m in MEASURES}
-    a, b = (cols[m] for m in PAIR)
-    loo = [_cov(g[a].drop(i)) - _cov(g[b].drop(i)) for i in g.index]
+    cov = {m: round(float(c), 3) for m, c in zip(MEASURES, sp.band_cov[0], strict=True)}
+    ia, ib = (MEASURES.index(m) for m in PAIR)
+    inside = g[sp.in_band[0]]
+    loo = []
+    for i in inside.index:
+        c = _band_spectra(inside.drop(i), band_hz).band_cov[0]
+        loo.append(float(c[ia] - c[ib]))
     return {
         **out,
         "cov": cov,
         "order_without_duration_measures": sorted(
             (m for m in MEASURES if m not in DURATION_MEASURES), key=lambda m: cov[m]
         ),
-        "pair_difference": round(_cov(g[a]) - _cov(g[b]), 3),
-        "pair_difference_leave_one_out": [round(min(loo), 3), round(max(loo), 3)],
+        "pair_difference": round(float(sp.band_cov[0][ia] - sp.band_cov[0][ib]), 3),
+        "pair_difference_leave_one_out": [round(min(loo), 3), round(max(loo), 3)]
+        if all(math.isfinite(x) for x in loo)
+        else None,
     }
 
 
@@ -526,7 +551,9 @@ def band_markdown(doc: dict[str, Any], grid: Sequence[dict[str, Any]]) -> str:
         top = ", ".join(f"{m} {c['cov'][m]:.2f}" for m in c["order_without_duration_measures"][:3])
         pair = ", ".join(f"{c['cov'][m]:.2f}" for m in (a, b, "PD"))
         loo = c["pair_difference_leave_one_out"]
-        diff = f"{c['pair_difference']:+.2f} [{loo[0]:+.2f}, {loo[1]:+.2f}]"
+        diff = f"{c['pair_difference']:+.2f} " + (
+            f"[{loo[0]:+.2f}, {loo[1]:+.2f}]" if loo else "[—]"
+        )
         comp = (
             ", ".join(cc["order_without_duration_measures"][:3]) + f"; {cc['pair_difference']:+.2f}"
             if cc["cov"] is not None

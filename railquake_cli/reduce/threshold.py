@@ -10,8 +10,8 @@ predicts derailment whatever the record's frequency content. Per speed, each mea
 
 over the frequencies inside the band whose search ended in a limit (state done) is the scatter
 it would show on records that were pure sines of random frequencies in the band; at least
-:data:`MIN_BAND_FREQUENCIES` frequencies are needed (the rule of
-research/harmonic/threshold.py's ``reduce``). Pure: arrays in, a named result out.
+:data:`MIN_BAND_FREQUENCIES` frequencies are needed (the one rule: the harmonic threshold
+study, research/harmonic/threshold.py, reduces with it too). Pure: arrays in, a named result out.
 """
 
 from __future__ import annotations

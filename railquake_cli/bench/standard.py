@@ -97,6 +97,20 @@ def bench_standard_run(repeats: int = 5, twin_repeats: int = 1) -> dict[str, Any
     }
 
 
+def time_standard_run(repeats: int = 3) -> float:
+    """The standard run's wall time on this machine [s]: the median of ``repeats`` runs after a
+    warm-up run (which also fills the case's geometry table), as ``rq bench``'s
+    ``standard_run_s`` (``rq plan --calibrate``'s machine factor)."""
+    case = standard_case("numba")
+    case.run(0.2, stop_on_exceed=False)
+    times = []
+    for _ in range(max(1, repeats)):
+        t = time.perf_counter()
+        case.run(0.2, stop_on_exceed=False)
+        times.append(time.perf_counter() - t)
+    return float(statistics.median(times))
+
+
 def machine() -> dict[str, Any]:
     cpu = platform.processor() or ""
     try:

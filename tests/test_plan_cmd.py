@@ -7,11 +7,13 @@ import json
 import math
 
 import pytest
-from test_engine import TINY, write_study
+from test_engine import TINY, CaseCounter, write_study
 
 from railquake_cli.cli.main import cli
+from railquake_cli.results import CASE_PENDING, read_results
 from railquake_cli.study.config import load_study
 from railquake_cli.study.cost import CALIBRATION, estimate_plan
+from railquake_cli.study.engine import RunOptions, run_study
 from railquake_cli.study.plan import plan_study
 
 CONTRACT_KEYS = ("cases", "runs_expected", "coupled_seconds", "core_hours", "wall_hours", "slices")
@@ -121,3 +123,30 @@ def test_plan_refuses_bad_input_with_one_line(runner, tmp_path, args, no_simulat
     errors = [line for line in result.output.splitlines() if line.startswith("rq: error")]
     assert len(errors) == 1, result.output
     assert result.stdout == "" or result.stdout.startswith("rq: error")
+
+
+def test_status_adds_the_cost_models_time_left(runner, tmp_path):
+    """A partial study: `rq status --json` keeps its keys and adds the model's time left,
+    scaled to the finished cases; a complete one has none left."""
+    out = tmp_path / "tiny.h5"
+    counter = CaseCounter()
+    run_study(load_study(write_study(tmp_path)), out, RunOptions(), counter, lambda: counter.n >= 3)
+    res = read_results(out)
+    pending = res.count(CASE_PENDING)
+    assert 0 < pending < 8
+    data = json.loads(runner.invoke(cli, ["status", str(out), "--json"]).stdout)
+    for key in (
+        "cases_total", "cases_done", "cases_failed", "cases_censored", "config_sha256",
+        "version", "realizations", "train_preset", "eta_s", "eta_workers",
+    ):  # fmt: skip
+        assert key in data, key
+    model = data["remaining_model"]
+    assert model["cases_pending"] == pending and model["cases_measured"] == 8 - pending
+    assert model["windows_exact"] is True and model["workers"] == 1
+    assert data["remaining_core_hours"] > 0 and data["remaining_wall_hours"] > 0
+    assert data["remaining_eta_s"] == pytest.approx(data["remaining_wall_hours"] * 3600)
+    text = runner.invoke(cli, ["status", str(out)]).stdout
+    assert "time left (cost model)" in text and "finished cases" in text
+    run_study(load_study(tmp_path / "tiny.yaml"), out, RunOptions())
+    done = json.loads(runner.invoke(cli, ["status", str(out), "--json"]).stdout)
+    assert done["remaining_core_hours"] == 0.0 and done["remaining_model"]["cases_pending"] == 0

@@ -18,6 +18,7 @@ import click
 from railquake_cli.cli.output import info, json_option, print_json, print_table, warn
 from railquake_cli.errors import InputError
 from railquake_cli.report.documents import status_data
+from railquake_cli.report.plan import remaining_data, remaining_text
 from railquake_cli.results import (
     CASE_CENSORED,
     CASE_DONE,
@@ -367,6 +368,7 @@ def status_command(results: str, as_json: bool) -> None:
     from railquake_cli.measures.definition import MeasureDefinition
 
     data = status_data(results)
+    data.update(remaining_data(results))  # the cost model's time left (rq plan's model)
     if as_json:
         print_json(data)
         return
@@ -386,6 +388,7 @@ def status_command(results: str, as_json: bool) -> None:
             if data["cases_pending"]
             else "-",
         ],
+        ["time left (cost model)", remaining_text(data) if data["cases_pending"] else "-"],
         ["config sha256", data["config_sha256"][:16] + "…"],
         [
             "limit modes",

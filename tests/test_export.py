@@ -110,6 +110,7 @@ def synthetic(tmp_path_factory):
                 n_evaluations=4,
                 wall_s=0.5,
                 limit_mode="unloading" if state == CASE_DONE else "",
+                limit_mode_time_s=7.125 + i + 0.5 * k if state == CASE_DONE else float("nan"),
                 message='solver diverged (ΔQ > 1 N), a, "b"' if state == CASE_FAILED else "",
             ),
         )
@@ -167,6 +168,7 @@ def _check_dataset(res: StudyResults, ds) -> None:
         ("n_evaluations", res.n_evaluations, "1"),
         ("wall_s", res.wall_s, "s"),
         ("bracket_upper_pga_g", _bracket_upper(res), "g"),
+        ("limit_mode_time_s", res.limit_mode_time_s, "s"),
     ):
         assert ds[name].dims == dims, name
         assert ds[name].attrs["units"] == unit, name
@@ -227,6 +229,7 @@ def _check_csv(res: StudyResults, folder) -> None:
         "bracket_upper_pga_g",
         "max_qp_at_limit",
         "limit_mode",
+        "limit_mode_time_s",
         "n_evaluations",
         "wall_s",
         *cols,
@@ -243,7 +246,9 @@ def _check_csv(res: StudyResults, folder) -> None:
         ("max_qp_at_limit", res.max_qp_at_limit),
         ("n_evaluations", res.n_evaluations),
         ("wall_s", res.wall_s),
+        ("limit_mode_time_s", res.limit_mode_time_s),
     ):
+        assert arr is not None, name
         _same(_num(cases[name]), [arr[c] for c in idx])
     for q, col in enumerate(cols):
         _same(_num(cases[col]), [res.measure_values[c + (q,)] for c in idx])
@@ -322,6 +327,10 @@ def test_synthetic_states_and_missing_values(synthetic):
     done = ds.sel(record="RSN953_a", speed=200.0, period=0.3)
     assert float(done["limit_pga_g"]) == 1.25 and float(done["bracket_upper_pga_g"]) == 1.5
     assert str(done["limit_mode"].values) == "unloading"
+    assert float(done["limit_mode_time_s"]) == 7.125
+    assert ds["limit_mode_time_s"].attrs["units"] == "s"
+    for unknown in (cens, pending):
+        assert math.isnan(float(unknown["limit_mode_time_s"]))
     assert math.isnan(float(ds["year"].sel(record="RSN953_a"))) and int(ds["year"][1]) == 1999
     assert str(ds["event"].sel(record="mine").values) == ""
     failed = ds.sel(record="RSN953_a", speed=300.0, period=1.5)

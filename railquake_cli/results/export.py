@@ -89,6 +89,14 @@ def bracket_upper_pga_g(res: StudyResults) -> NDArray[np.float64]:
     return out
 
 
+def limit_mode_time_s(res: StudyResults) -> NDArray[np.float64]:
+    """(n_rec, n_v, n_T) the record time of the first exceedance at the bracket's upper end [s]
+    (``cases/limit_mode_time_s``); NaN where unknown, all NaN in a file that does not store it."""
+    if res.limit_mode_time_s is None:
+        return np.full(res.shape, np.nan)
+    return np.asarray(res.limit_mode_time_s, dtype=np.float64)
+
+
 def _record_columns(res: StudyResults) -> dict[str, tuple[NDArray[Any], str | None, bool]]:
     """The record metadata as columns: name → (values, units, integer field). Missing values
     are NaN (numbers; integer fields other than ``npts`` are float for that) or ``""``."""
@@ -219,6 +227,15 @@ def to_dataset(res: StudyResults) -> xr.Dataset:
                 "(the run diverged, counted unsafe: search.on_diverged); empty when unknown",
             },
         )
+    data["limit_mode_time_s"] = (
+        case_dims,
+        limit_mode_time_s(res),
+        {
+            "units": "s",
+            "long_name": "record time of the first exceedance in the smallest unsafe run above "
+            "the limit (diverged: the time the run diverged); NaN when unknown",
+        },
+    )
     realization_arrays = (
         res.realization_limit_pga_g,
         res.realization_state,
@@ -347,6 +364,7 @@ def write_csv(res: StudyResults, folder: str | os.PathLike[str]) -> list[Path]:
     mcols = [measure_column(m, res.units.get(m, "")) for m in res.measures]
     upper = bracket_upper_pga_g(res)
     mode = res.limit_mode
+    mode_time = limit_mode_time_s(res)
     header = [
         "record",
         "speed_kmh",
@@ -356,6 +374,7 @@ def write_csv(res: StudyResults, folder: str | os.PathLike[str]) -> list[Path]:
         "bracket_upper_pga_g",
         "max_qp_at_limit",
         "limit_mode",
+        "limit_mode_time_s",
         "n_evaluations",
         "wall_s",
         *mcols,
@@ -376,6 +395,7 @@ def write_csv(res: StudyResults, folder: str | os.PathLike[str]) -> list[Path]:
                         upper[i, j, k],
                         res.max_qp_at_limit[i, j, k],
                         "" if mode is None else str(mode[i, j, k]),
+                        mode_time[i, j, k],
                         int(res.n_evaluations[i, j, k]),
                         res.wall_s[i, j, k],
                         *res.measure_values[i, j, k, :],

@@ -84,6 +84,8 @@ class StudyResults:
     """The realization whose limit state the case's fields hold (-1: not finished)."""
     limit_mode: NDArray[np.str_] | None = None
     """How the criterion fired just above each case's limit ("" where unknown)."""
+    limit_mode_time_s: NDArray[np.float64] | None = None
+    """The record time of that first exceedance [s] (NaN where unknown; None: not stored)."""
     measure_definition_doc: dict[str, Any] | None = None
     """The measures' definition as stored (None: a file from before definitions were stored:
     absolute motion, no processing)."""
@@ -566,6 +568,7 @@ def _read(path: Path, f: Any) -> StudyResults:
             if "limit_mode" in cases
             else None
         ),
+        limit_mode_time_s=maybe("limit_mode_time_s", np.float64),
         realization_limit_pga_g=maybe("realization_limit_pga_g", np.float64),
         realization_state=maybe("realization_state", np.int8),
         realization_measures=maybe("realization_measures", np.float64),

@@ -88,7 +88,7 @@ def test_plan_machine_factor_and_calibrate(runner, tmp_path, monkeypatch, no_sim
     assert given["machine"] == {**given["machine"], "source": "given", "factor": 2.0}
     from railquake_cli.bench import standard
 
-    monkeypatch.setattr(standard, "time_standard_run", lambda repeats=3: 1.5)
+    monkeypatch.setattr(standard, "time_standard_run", lambda repeats=2: 1.5)
     measured = json.loads(_plan(runner, [study, "--calibrate", "--json"]).stdout)
     factor = 1.5 / CALIBRATION.reference_standard_run_s
     assert measured["machine"]["source"] == "measured"

@@ -39,7 +39,8 @@ Example:
 @click.option(
     "--calibrate",
     is_flag=True,
-    help="Time the standard run here (about 3 s) and scale the estimate to this machine.",
+    help="Time rq bench's standard run here (3 runs, about 2 s) and scale the estimate to "
+    "this machine.",
 )
 @click.option(
     "--machine-factor",
@@ -63,8 +64,8 @@ def plan_command(
     simulated coupled seconds, the estimated core-hours and wall-clock at -j N, and how many
     `rq run --max-time` slices it needs. The cost model (docs/performance.md, "The cost
     model") is calibrated on committed per-case wall times; the machine is the calibration's
-    unless --calibrate or --machine-factor say otherwise. Runs no simulation (--calibrate: four
-    standard runs of under a second each). Exit 2 on bad input."""
+    unless --calibrate or --machine-factor say otherwise. Runs no simulation (--calibrate: three
+    standard runs, under a second each on the calibration machine). Exit 2 on bad input."""
     from railquake_cli.report.plan import plan_blocks, plan_document
     from railquake_cli.study.config import load_study
     from railquake_cli.study.cost import CALIBRATION, estimate_plan
@@ -101,7 +102,7 @@ def plan_command(
         from railquake_cli.bench.standard import time_standard_run
 
         info("rq plan: timing the standard run (--calibrate) ...")
-        standard_run_s = time_standard_run(repeats=3)
+        standard_run_s = time_standard_run(repeats=2)
         factor, source = standard_run_s / CALIBRATION.reference_standard_run_s, "measured"
     est = estimate_plan(plan, workers, max_time_s, CALIBRATION, factor, source)
     if as_json:

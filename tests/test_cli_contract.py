@@ -30,7 +30,7 @@ def test_contract_commands_exist():
     names = {" ".join(p) for p, _ in COMMANDS}
     for required in (
         "run", "status", "rank", "limits", "check", "measures", "records list", "records show",
-        "records select", "simulate", "track", "plot", "bench",
+        "records select", "simulate", "track", "plot", "bench", "plan",
     ):  # fmt: skip
         assert required in names, f"rq {required} is missing"
 
@@ -70,6 +70,7 @@ def test_docs_cli_md_is_generated_from_help():
         ["status", "no-such-results.h5"],
         ["rank", "no-such-results.h5"],
         ["run", "no-such-study.yaml"],
+        ["plan", "no-such-study.yaml"],
     ],  # fmt: skip
 )
 def test_bad_input_exit_2_one_line_no_traceback(runner, tmp_path, args):

@@ -200,9 +200,13 @@ def remaining_data(path: str | Path) -> dict[str, Any]:
     if study is None:
         empty["remaining_model"] = {"error": "the results file holds no study configuration"}
         return empty
-    cases, exact = case_inputs_from_stored(
-        study, res.records, [float(v) for v in res.speeds_kmh], len(res.periods_s)
-    )
+    try:
+        cases, exact = case_inputs_from_stored(
+            study, res.records, [float(v) for v in res.speeds_kmh], len(res.periods_s)
+        )
+    except (RailquakeError, ValueError) as exc:  # parameters this rq cannot model
+        empty["remaining_model"] = {"error": str(exc).splitlines()[0]}
+        return empty
     finished = np.isin(res.state, (CASE_DONE, CASE_CENSORED, CASE_UNSAFE_AT_ZERO))
     measured = np.where(finished, res.wall_s, np.nan)
     left = remaining_estimate(cases, res.state == CASE_PENDING, measured, workers, exact)

@@ -1,4 +1,4 @@
-"""The cost model of ``rq plan`` (study/cost.py): its arithmetic against the model it stands
+"""The cost model of ``rq plan`` (study/cost.py, its constants in study/cost_calibration.py): its arithmetic against the model it stands
 for, its constants against the committed exports they were fitted to, and its predictions
 against the measured wall times recorded in docs/ (research/costmodel) — figures, not timings
 of this test."""
@@ -11,19 +11,17 @@ import numpy as np
 import pytest
 
 from railquake_cli.study.cost import (
-    CALIBRATION,
     CaseInput,
     RunMix,
     RunShape,
     case_cost,
     expected_runs,
-    fit_scale,
-    history_runs,
     remaining_estimate,
     run_shape,
     slices_needed,
     wall_seconds,
 )
+from railquake_cli.study.cost_calibration import CALIBRATION, fit_scale, history_runs
 from railquake_cli.study.search import SearchSettings
 from research.costmodel.calibrate import calibrate
 from research.costmodel.validate import MEASURED, Measured, predict, validate
@@ -128,7 +126,7 @@ def test_wall_clock_and_slices():
 
 
 def test_fit_scale_recovers_known_constants():
-    from railquake_cli.study.cost import CalibrationSample
+    from railquake_cli.study.cost_calibration import CalibrationSample
 
     rng = np.random.default_rng(3)
     rows = []
@@ -166,7 +164,7 @@ def test_remaining_scales_the_model_to_the_finished_cases():
 def test_the_constants_are_the_fit_to_the_committed_exports():
     """``CALIBRATION`` is what ``python -m research.costmodel calibrate`` fits to the committed
     reference-grid slices (per-case wall times of the kernel of f43d54a)."""
-    from railquake_cli.study.cost import FITTED_SCALE_F43D54A
+    from railquake_cli.study.cost_calibration import FITTED_SCALE_F43D54A
 
     fit = calibrate()
     assert fit["cases_fitted"] == 2772 and fit["cases_outcomes"] == 3080

@@ -12,7 +12,8 @@ from test_engine import TINY, CaseCounter, write_study
 from railquake_cli.cli.main import cli
 from railquake_cli.results import CASE_PENDING, read_results
 from railquake_cli.study.config import load_study
-from railquake_cli.study.cost import CALIBRATION, estimate_plan
+from railquake_cli.study.cost import estimate_plan
+from railquake_cli.study.cost_calibration import CALIBRATION
 from railquake_cli.study.engine import RunOptions, run_study
 from railquake_cli.study.plan import plan_study
 

@@ -68,7 +68,8 @@ def plan_command(
     standard runs, under a second each on the calibration machine). Exit 2 on bad input."""
     from railquake_cli.report.plan import plan_blocks, plan_document
     from railquake_cli.study.config import load_study
-    from railquake_cli.study.cost import CALIBRATION, estimate_plan
+    from railquake_cli.study.cost import estimate_plan
+    from railquake_cli.study.cost_calibration import CALIBRATION
     from railquake_cli.study.execution import available_cpus
     from railquake_cli.study.plan import plan_study
     from railquake_cli.study.progress import parse_duration

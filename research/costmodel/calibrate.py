@@ -1,4 +1,4 @@
-"""Refit the cost model's constants (``railquake_cli.study.cost.CALIBRATION``) from committed
+"""Refit the cost model's constants (``railquake_cli.study.cost_calibration.CALIBRATION``) from committed
 exports: every case's measured wall time (``wall_s``) beside its search's safe and unsafe runs
 (replayed from its limit and bracket: the bisection's verdicts follow from them) and the
 run's steps and bridge (``run_shape``).
@@ -19,12 +19,12 @@ from pathlib import Path
 from typing import Any
 
 from railquake_cli.study.config import load_study
-from railquake_cli.study.cost import (
+from railquake_cli.study.cost import run_shape
+from railquake_cli.study.cost_calibration import (
     CALIBRATION,
     CalibrationSample,
     ScaleFit,
     fit_scale,
-    run_shape,
 )
 from railquake_cli.study.plan import search_settings
 from railquake_cli.study.search import SearchSettings

@@ -20,7 +20,6 @@ from typing import Any
 
 from railquake_cli.study.config import load_study, parse_study
 from railquake_cli.study.cost import (
-    KERNEL_SPEEDUP,
     CaseInput,
     StudyEstimate,
     estimate_cases,
@@ -28,6 +27,7 @@ from railquake_cli.study.cost import (
     expected_runs,
     run_shape,
 )
+from railquake_cli.study.cost_calibration import KERNEL_SPEEDUP
 from railquake_cli.study.plan import plan_study, search_settings
 from research.costmodel.calibrate import ROOT, read_export
 

@@ -1,0 +1,19 @@
+# Copy into the folder of `python -m research.harmonic.threshold records DIR` (its AT2 files), then
+# rq run DIR/rerun-harmonic-speeds.yaml -o OUT.h5 -j 2; rq export OUT.h5 --csv EXPORT; python -m research.diverged.splice (research/diverged/splice.py)
+# harmonic-speeds.yaml (research/harmonic/threshold.py records) restricted to the (record, speed, period) of its 12 failed-by-divergence cases; otherwise identical
+name: harmonic-threshold-speeds
+records:
+  - source: peer:.
+    ids: [SINE_00p1Hz, SINE_00p2Hz]
+speeds_kmh: [100, 200]
+periods_s: [0.1, 0.9, 1.5]
+train:
+  cars: 8
+criterion:
+  derailment_coefficient: 0.8
+search:
+  method: bisection
+  steps: 8
+  pga_max_g: 1.0
+  on_safe_at_bound: censor
+  check_zero: false

@@ -293,3 +293,113 @@ def test_a_file_of_the_older_format_still_reads(runner, tmp_path):
     doc = json.loads(invoke(runner, ["verify", path, "--json"], 0).stdout)
     assert doc["ok"] is True and doc["checksums"] is False and doc["record_hashes"] is False
     assert path.read_bytes() == OLD_FILE.read_bytes()  # reading never writes
+
+
+# -- 5. a dataset of another kind or shape, or a missing one -----------------------------------
+
+case(
+    "stored-layout-damaged",
+    "results file",
+    "a stored dataset of another dtype or shape (`cases/state` of floats 1.7 or int16 257, "
+    "`cases/limit_pga_g` one period short, `axes/speed_kmh` as text, `records/id` as numbers), "
+    "to `rq status` / `rq rank` / `rq limits` / `rq verify` / `rq run` resuming it",
+    "exit 2, the file untouched",
+)
+case(
+    "sessions-missing",
+    "results file",
+    "a file without its sessions table (`provenance/sessions`), to the same commands",
+    "exit 2, the file untouched",
+)
+
+TWO_RECORDS = STUDY.replace("periods_s: [0.7]", "periods_s: [0.7, 1.0]")
+
+
+@pytest.fixture(scope="module")
+def studied(tmp_path_factory) -> tuple[Path, Path]:
+    """(the study file, its finished results file): a real run of a small study (2 records of
+    one folder x 1 speed x 2 periods)."""
+    from click.testing import CliRunner
+
+    folder = tmp_path_factory.mktemp("studied")
+    (folder / "recs").mkdir()
+    write_at2(folder / "recs" / "quake.AT2", _record(1), 0.01)
+    write_at2(folder / "recs" / "aftershock.AT2", _record(4), 0.01)
+    study = folder / "s.yaml"
+    study.write_text(TWO_RECORDS)
+    out = folder / "s.h5"
+    invoke(CliRunner(), ["run", study, "-o", out, "--quiet"], 0)
+    assert read_results(out).shape == (2, 1, 2)
+    return study, out
+
+
+def _replace(f: h5py.File, name: str, data: np.ndarray) -> None:
+    del f[name]
+    f.create_dataset(name, data=data)
+
+
+def _state_float(f):
+    _replace(f, "cases/state", f["cases/state"][...].astype(np.float64) * 1.7)
+
+
+def _state_int16(f):
+    _replace(f, "cases/state", np.full(f["cases/state"].shape, 257, dtype=np.int16))
+
+
+def _limit_short(f):
+    _replace(f, "cases/limit_pga_g", f["cases/limit_pga_g"][:, :, :1])
+
+
+def _speed_text(f):
+    _replace(f, "axes/speed_kmh", np.array(["300"], dtype=h5py.string_dtype()))
+
+
+def _ids_numbers(f):
+    _replace(f, "records/id", np.arange(f["records/id"].shape[0], dtype=np.float64))
+
+
+def _no_sessions(f):
+    del f["provenance/sessions"]
+
+
+LAYOUT_DAMAGE = {
+    "state-float": (_state_float, "cases/state", "holds float64 values"),
+    "state-int16": (_state_int16, "cases/state", "holds int16 values"),
+    "limit-short": (_limit_short, "cases/limit_pga_g", "of shape (2, 1, 1)"),
+    "speed-text": (_speed_text, "axes/speed_kmh", "holds text"),
+    "ids-numbers": (_ids_numbers, "records/id", "holds float64 values"),
+    "sessions-missing": (_no_sessions, "provenance/sessions", "is missing"),
+}
+
+
+@pytest.mark.parametrize("damage", list(LAYOUT_DAMAGE))
+def test_a_dataset_of_another_kind_or_shape_is_one_line(runner, studied, tmp_path, damage):
+    """Every reader and a resume refuse the file through the one rule (results.schema's
+    DATASET_RULES), naming the file, the dataset, what it holds and what is expected; none
+    casts (a float state 1.7 read as done) or fails inside."""
+    from railquake_cli.errors import ResultsError
+    from railquake_cli.results import ResultsWriter
+
+    study, finished = studied
+    damage_it, name, holds = LAYOUT_DAMAGE[damage]
+    path = tmp_path / "d.h5"
+    shutil.copyfile(finished, path)
+    with h5py.File(path, "r+", locking=False) as f:
+        damage_it(f)
+    before = path.read_bytes()
+    commands = {
+        "status": ["status", path],
+        "status --json": ["status", path, "--json"],
+        "rank": ["rank", path, "--bootstrap", "0"],
+        "limits": ["limits", "--period", "0.7", "--results", path, "--measure", "PA"],
+        "resume": ["run", study, "-o", path],
+    }
+    for what, args in commands.items():
+        line = one_line_error(invoke(runner, args, 2), str(path), name, holds, "expected")
+        assert "corrupt or incomplete railquake results file" in line, (what, line)
+    result = invoke(runner, ["verify", path], 2)
+    one_line_error(result, str(path), f"damaged data in {name} (", holds, "expected")
+    assert f"{path}: damaged: {name} (" in result.stdout
+    with pytest.raises(ResultsError, match=name):
+        ResultsWriter.resume(path)
+    assert path.read_bytes() == before  # refused before anything was written

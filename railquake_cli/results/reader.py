@@ -7,6 +7,7 @@ Opens crashed and live files too (HDF5 SWMR-read mode), refuses truncated ones a
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -19,6 +20,7 @@ from railquake_cli.results.schema import (
     CASE_CENSORED,
     CASE_DONE,
     CASE_PENDING,
+    DATASET_RULES,
     DIGEST_ATTR,
     FORMAT_NAME,
     FORMAT_VERSION,
@@ -34,6 +36,7 @@ from railquake_cli.results.schema import (
     Session,
     array_sha256,
     decode_text,
+    layout_problem,
 )
 
 READABLE_VERSIONS = (2, FORMAT_VERSION)
@@ -97,6 +100,9 @@ class StudyResults:
     record_sha256: tuple[str, ...] | None = None
     """Each record's content hash (``Record.content_sha256``) as the run that created the file
     stored it; None for a file written before hashes were stored."""
+    sizes: Mapping[str, int] = dataclasses.field(default_factory=dict)
+    """The file's sizes its datasets' rules name (``schema.LAYOUT_SIZES``: record, speed,
+    period, measure, realization), as read; the on-demand reads below check against them."""
 
     @property
     def measure_definition(self) -> Any:
@@ -191,15 +197,21 @@ class StudyResults:
                 "`rq run --fresh`"
             )
         with open_read(self.path) as f:
-            cases = f["cases"]
-            n = int(read_dataset(self.path, cases["track_npts"], (i, j, k)))
-            dt = float(read_dataset(self.path, cases["track_dt_s"], (i, j, k)))
+            n, dt = self._track_length(f, i, j, k)
             out = [
-                np.asarray(read_dataset(self.path, cases[name], (i, j, k, slice(0, n))))
-                for name in names
+                np.asarray(self._read(f, f"cases/{name}", (i, j, k, slice(0, n)))) for name in names
             ]
         out = [np.asarray(a, dtype=np.float64) for a in out]
         return out[0], out[1], out[2], dt
+
+    def _read(self, f: Any, name: str, sel: Any) -> Any:
+        """``name[sel]`` of the open file ``f``, by its rule (:func:`read_dataset`)."""
+        return read_dataset(self.path, dataset(self.path, f, name, self.sizes), sel, self.sizes)
+
+    def _track_length(self, f: Any, i: int, j: int, k: int) -> tuple[int, float]:
+        """(valid samples, time step [s]) of case (i, j, k)'s track records."""
+        n = int(self._read(f, "cases/track_npts", (i, j, k)))
+        return n, float(self._read(f, "cases/track_dt_s", (i, j, k)))
 
     def realization_track(self, i: int, j: int, k: int) -> tuple[NDArray[np.float64], float]:
         """(K, 6, n) every realization's track motion of case (i, j, k) (absolute a, v, d, then
@@ -216,9 +228,10 @@ class StudyResults:
             names = [decode_text(c) for c in ds.attrs["components"]]
             if tuple(names) != REALIZATION_TRACK_COMPONENTS:
                 raise ResultsError(f"{self.path}: cases/realization_track components {names}")
-            n = int(read_dataset(self.path, cases["track_npts"], (i, j, k)))
-            dt = float(read_dataset(self.path, cases["track_dt_s"], (i, j, k)))
-            block = read_dataset(self.path, ds, (i, j, k, slice(None), slice(None), slice(0, n)))
+            n, dt = self._track_length(f, i, j, k)
+            block = self._read(
+                f, "cases/realization_track", (i, j, k, slice(None), slice(None), slice(0, n))
+            )
             return np.asarray(block, dtype=np.float64), dt
 
     def track_accel(self, i: int, j: int, k: int) -> tuple[NDArray[np.float64], float]:
@@ -230,20 +243,17 @@ class StudyResults:
             Acceleration [m/s²] (empty for cases without a limit state) and its time step [s].
         """
         with open_read(self.path) as f:
-            cases = f["cases"]
-            n = int(read_dataset(self.path, cases["track_npts"], (i, j, k)))
-            dt = float(read_dataset(self.path, cases["track_dt_s"], (i, j, k)))
+            n, dt = self._track_length(f, i, j, k)
             accel = np.asarray(
-                read_dataset(self.path, cases["track_accel_mps2"], (i, j, k, slice(0, n))),
-                dtype=np.float64,
+                self._read(f, "cases/track_accel_mps2", (i, j, k, slice(0, n))), dtype=np.float64
             )
         return accel, dt
 
     def history(self, i: int, j: int, k: int) -> NDArray[np.float64]:
         """The search history of case (i, j, k): (n, 3) amplitude [g], max Q/P, unsafe (0/1)."""
         with open_read(self.path) as f:
-            n = int(read_dataset(self.path, f["cases"]["n_evaluations"], (i, j, k)))
-            block = read_dataset(self.path, f["cases"]["history"], (i, j, k, slice(0, n)))
+            n = int(self._read(f, "cases/n_evaluations", (i, j, k)))
+            block = self._read(f, "cases/history", (i, j, k, slice(0, n)))
             return np.asarray(block, dtype=np.float64)
 
     def to_xarray(self) -> Any:
@@ -474,20 +484,30 @@ def _read(path: Path, f: Any) -> StudyResults:
             f"{', '.join(str(v) for v in READABLE_VERSIONS)}{hint}"
         )
     check_digests(path, f)
-    axes = f["axes"]
-    measures = tuple(decode_text(m) for m in axes["measure"][:])
-    units_list = [decode_text(u) for u in axes["measure"].attrs["units"]]
-    units = dict(zip(measures, units_list, strict=True))
-    speeds = np.asarray(axes["speed_kmh"][:], dtype=np.float64)
-    periods = np.asarray(axes["period_s"][:], dtype=np.float64)
+    sizes = layout_sizes(f)
 
-    rec = f["records"]
+    def get(name: str) -> Any:  # a dataset the file must have, checked by its rule and read
+        return read_dataset(path, dataset(path, f, name, sizes), (), sizes)
+
+    def maybe(name: str, dtype: Any = None) -> Any:  # one only some files have
+        ds = dataset(path, f, name, sizes, required=False)
+        if ds is None:
+            return None
+        values = read_dataset(path, ds, (), sizes)
+        return values if dtype is None else np.asarray(values, dtype=dtype)
+
+    measures = tuple(decode_text(m) for m in get("axes/measure"))
+    units_list = [decode_text(u) for u in f["axes"]["measure"].attrs["units"]]
+    units = dict(zip(measures, units_list, strict=True))
+    speeds = np.asarray(get("axes/speed_kmh"), dtype=np.float64)
+    periods = np.asarray(get("axes/period_s"), dtype=np.float64)
+
     meta_fields = {fl.name for fl in dataclasses.fields(RecordMeta)}
     columns: dict[str, list[Any]] = {}
     for name, kind in RECORD_FIELDS:
-        if name not in rec:
+        raw = get(f"records/{name}") if name in REQUIRED_RECORD_FIELDS else maybe(f"records/{name}")
+        if raw is None:
             continue
-        raw = rec[name][:]
         if kind is str:
             values: list[Any] = [decode_text(v) for v in raw]
             if name not in REQUIRED_RECORD_FIELDS:
@@ -506,34 +526,23 @@ def _read(path: Path, f: Any) -> StudyResults:
         RecordMeta(**{name: columns[name][i] for name in columns if name in meta_fields})
         for i in range(n_rec)
     ]
-    pga = np.asarray(rec["pga_g"][:], dtype=np.float64)
+    pga = np.asarray(get("records/pga_g"), dtype=np.float64)
 
-    cases = f["cases"]
-
-    def get(name: str) -> Any:
-        return read_dataset(path, cases[name])
-
-    def maybe(name: str, dtype: Any) -> Any:
-        return np.asarray(get(name), dtype=dtype) if name in cases else None
-
-    state = np.asarray(get("state"), dtype=np.int8)
-    raw_msgs = get("message")
+    state = np.asarray(get("cases/state"), dtype=np.int8)
+    raw_msgs = get("cases/message")
     messages: dict[tuple[int, int, int], str] = {}
     for idx in zip(*np.nonzero(raw_msgs != b""), strict=True):
         key = (int(idx[0]), int(idx[1]), int(idx[2]))
         messages[key] = decode_text(raw_msgs[key])
 
     session_list = []
-    for row in read_dataset(path, f["provenance"]["sessions"]):
+    for row in get("provenance/sessions"):
         fields_: dict[str, Any] = {
             name: int(row[name]) if name == "workers" else decode_text(row[name])
             for name in SESSION_DTYPE.names or ()
         }
         session_list.append(Session(**fields_))
     sessions = tuple(session_list)
-    expected = (n_rec, len(speeds), len(periods))
-    if state.shape != expected:
-        raise ResultsError(f"{path}: cases/state has shape {state.shape}, expected {expected}")
     check_states(path, state)
     status = decode_text(f.attrs.get("status", b"partial")).strip()
     if np.any(state == CASE_PENDING):
@@ -548,11 +557,11 @@ def _read(path: Path, f: Any) -> StudyResults:
         measures=measures,
         units=units,
         state=state,
-        limit_pga_g=np.asarray(get("limit_pga_g"), dtype=np.float64),
-        max_qp_at_limit=np.asarray(get("max_qp_at_limit"), dtype=np.float64),
-        measure_values=np.asarray(get("measures"), dtype=np.float64),
-        n_evaluations=np.asarray(get("n_evaluations"), dtype=np.int16),
-        wall_s=np.asarray(get("wall_s"), dtype=np.float64),
+        limit_pga_g=np.asarray(get("cases/limit_pga_g"), dtype=np.float64),
+        max_qp_at_limit=np.asarray(get("cases/max_qp_at_limit"), dtype=np.float64),
+        measure_values=np.asarray(get("cases/measures"), dtype=np.float64),
+        n_evaluations=np.asarray(get("cases/n_evaluations"), dtype=np.int16),
+        wall_s=np.asarray(get("cases/wall_s"), dtype=np.float64),
         messages=messages,
         config_sha256=decode_text(f.attrs["config_sha256"]),
         config_canonical=decode_text(f.attrs.get("config_canonical", "")),
@@ -563,23 +572,28 @@ def _read(path: Path, f: Any) -> StudyResults:
         sessions=sessions,
         format_version=version,
         realizations=int(f.attrs.get("realizations", 1)),
-        limit_mode=(
-            np.vectorize(lambda b: decode_text(b).strip("\x00"), otypes=[str])(get("limit_mode"))
-            if "limit_mode" in cases
-            else None
-        ),
-        limit_mode_time_s=maybe("limit_mode_time_s", np.float64),
-        realization_limit_pga_g=maybe("realization_limit_pga_g", np.float64),
-        realization_state=maybe("realization_state", np.int8),
-        realization_measures=maybe("realization_measures", np.float64),
-        realization_chosen=maybe("realization_chosen", np.int8),
+        limit_mode=_limit_modes(maybe("cases/limit_mode")),
+        limit_mode_time_s=maybe("cases/limit_mode_time_s", np.float64),
+        realization_limit_pga_g=maybe("cases/realization_limit_pga_g", np.float64),
+        realization_state=maybe("cases/realization_state", np.int8),
+        realization_measures=maybe("cases/realization_measures", np.float64),
+        realization_chosen=maybe("cases/realization_chosen", np.int8),
+        sizes=sizes,
         measure_definition_doc=_json_attr(f, "measure_definition"),
         provenance=_json_attr(f, "derived_from"),
         train_preset_doc=_json_attr(f, "train_preset"),
-        record_sha256=(
-            tuple(decode_text(v) for v in rec[RECORD_SHA256][:]) if RECORD_SHA256 in rec else None
-        ),
+        record_sha256=_texts(maybe(f"records/{RECORD_SHA256}")),
     )
+
+
+def _limit_modes(raw: Any) -> NDArray[np.str_] | None:
+    if raw is None:
+        return None
+    return np.vectorize(lambda b: decode_text(b).strip("\x00"), otypes=[str])(raw)  # type: ignore[no-any-return]
+
+
+def _texts(raw: Any) -> tuple[str, ...] | None:
+    return None if raw is None else tuple(decode_text(v) for v in raw)
 
 
 def _json_attr(f: Any, key: str) -> dict[str, Any] | None:
@@ -629,10 +643,13 @@ def read_header(path: Path | str) -> dict[str, Any]:
 
 def check_writable(path: Path | str, header: dict[str, Any]) -> None:
     """ResultsError unless this rq may continue writing the file of ``header``
-    (:func:`read_header`): its format version must be the one this rq writes; a newer rq's file
-    is never written into (it would mix two layouts)."""
+    (:func:`read_header`): its format version must be the one this rq writes (a newer rq's file
+    is never written into: it would mix two layouts), and every dataset must follow its rule
+    (:func:`check_layout`: a file without its session table, or with a state array of floats,
+    is refused before anything is loaded or written)."""
     version = header["format_version"]
     if version == FORMAT_VERSION:
+        check_layout(path)
         return
     if version > FORMAT_VERSION:
         by = f"rq {header.get('rq_version') or 'unknown'}"
@@ -683,14 +700,141 @@ def damaged_error(path: Path | str, name: str, why: str) -> ResultsError:
     )
 
 
-def read_dataset(path: Path | str, ds: Any, sel: Any = ()) -> Any:
-    """``ds[sel]`` (everything when ``sel`` is empty), with a damaged chunk (a failed fletcher32
-    checksum, a chunk that does not decompress) turned into a ResultsError naming the file and
-    the array: ``OUT.h5: damaged data in cases/measures (checksum mismatch); ...``."""
+def read_dataset(
+    path: Path | str, ds: Any, sel: Any = (), sizes: Mapping[str, int] | None = None
+) -> Any:
+    """``ds[sel]`` (everything when ``sel`` is empty): the one read of a stored array.
+
+    The dataset is checked against its rule first (:func:`check_dataset`: its kind of values
+    and shape, ``schema.DATASET_RULES``; ``sizes`` as :func:`layout_sizes` gives them, read
+    from the file when None), and a damaged chunk (a failed fletcher32 checksum, a chunk that
+    does not decompress) is turned into a ResultsError naming the file and the array:
+    ``OUT.h5: damaged data in cases/measures (checksum mismatch); ...``."""
+    check_dataset(path, ds, sizes)
     try:
         return ds[sel] if sel != () else ds[()]
     except (OSError, RuntimeError):
         raise damaged_error(path, ds.name.lstrip("/"), damage_reason(ds)) from None
+
+
+# -- the layout rule: every dataset's kind of values and shape (schema.DATASET_RULES) ----------
+
+_SIZE_AXES = (
+    ("record", "axes/record"),
+    ("speed", "axes/speed_kmh"),
+    ("period", "axes/period_s"),
+    ("measure", "axes/measure"),
+)
+
+
+def _lookup(f: Any, name: str) -> Any:
+    """The dataset ``name`` of the open file ``f`` (None: absent, or not a dataset)."""
+    try:
+        obj = f[name]
+    except (KeyError, ValueError, TypeError):
+        return None
+    return obj if hasattr(obj, "shape") and hasattr(obj, "dtype") else None
+
+
+def layout_sizes(f: Any) -> dict[str, int]:
+    """The sizes the datasets' rules name (``schema.LAYOUT_SIZES``) in the open results file
+    ``f``: the lengths of its one-dimensional axes and its ``realizations`` attribute; a size
+    that cannot be read is left out (the rule of the axis names it)."""
+    sizes: dict[str, int] = {}
+    for key, name in _SIZE_AXES:
+        ds = _lookup(f, name)
+        if ds is not None and len(ds.shape) == 1:
+            sizes[key] = int(ds.shape[0])
+    try:
+        k = int(f.attrs.get("realizations", 1))
+    except (TypeError, ValueError, OSError):
+        k = 0
+    if k >= 1:
+        sizes["realization"] = k
+    return sizes
+
+
+def layout_error(path: Path | str, name: str, problem: str) -> ResultsError:
+    """The one-line error for dataset ``name`` that breaks its rule (``schema.layout_problem``
+    says how)."""
+    return ResultsError(
+        f"{path}: corrupt or incomplete railquake results file: {name} {problem}; "
+        f"`rq verify {path}` lists what is damaged; restore it from a copy or rerun the study "
+        "with `rq run --fresh`"
+    )
+
+
+def check_dataset(path: Path | str, ds: Any, sizes: Mapping[str, int] | None = None) -> None:
+    """ResultsError naming the file, the dataset, what it holds and what is expected when the
+    open dataset ``ds`` breaks its rule (``schema.DATASET_RULES``; ``sizes``: as
+    :func:`layout_sizes`, read from its file when None). A dataset no rule names passes."""
+    name = ds.name.lstrip("/")
+    if name not in DATASET_RULES:
+        return
+    if sizes is None:
+        sizes = layout_sizes(ds.file)
+    problem = layout_problem(name, ds.dtype, tuple(ds.shape), sizes)
+    if problem is not None:
+        raise layout_error(path, name, problem)
+
+
+def dataset(
+    path: Path | str,
+    f: Any,
+    name: str,
+    sizes: Mapping[str, int] | None = None,
+    required: bool = True,
+) -> Any:
+    """The dataset ``name`` (``cases/state``) of the open results file ``f``, checked by its
+    rule (:func:`check_dataset`); a missing one is a ResultsError naming it (``required``) or
+    None."""
+    ds = _lookup(f, name)
+    if ds is None:
+        if not required:
+            return None
+        rule = DATASET_RULES.get(name)
+        problem = (
+            layout_problem(name, None, None, sizes if sizes is not None else layout_sizes(f))
+            if rule is not None and rule.required
+            else None
+        ) or "is missing"
+        raise layout_error(path, name, problem)
+    check_dataset(path, ds, sizes)
+    return ds
+
+
+def layout_problems(f: Any) -> list[tuple[str, str]]:
+    """Every dataset of the open results file ``f`` that breaks its rule, or that the file must
+    have and lacks: (name, what is wrong), in the order of ``schema.DATASET_RULES``."""
+    sizes = layout_sizes(f)
+    out: list[tuple[str, str]] = []
+    for name in DATASET_RULES:
+        try:
+            ds = _lookup(f, name)
+            problem = layout_problem(
+                name,
+                None if ds is None else ds.dtype,
+                None if ds is None else tuple(ds.shape),
+                sizes,
+            )
+        except (OSError, RuntimeError) as exc:  # the object's header itself is damaged
+            problem = f"is unreadable ({_h5_message(exc)})"
+        if problem is not None:
+            out.append((name, problem))
+    return out
+
+
+def check_layout(path: Path | str, f: Any | None = None) -> None:
+    """ResultsError naming the first dataset of the results file ``path`` (open as ``f``, or
+    opened here) that breaks its rule or is missing (:func:`layout_problems`)."""
+    if f is None:
+        with open_read(path) as opened:
+            check_layout(path, opened)
+        return
+    problems = layout_problems(f)
+    if problems:
+        more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
+        raise layout_error(path, problems[0][0], problems[0][1] + more)
 
 
 def digest_problems(f: Any) -> list[str]:

@@ -198,6 +198,191 @@ SESSION_DTYPE = np.dtype(
 )
 
 
+# -- the layout: every stored dataset's kind of values and shape (docs/results-format.md) -------
+
+
+@dataclass(frozen=True)
+class DatasetRule:
+    """What one stored dataset of a results file must be: its kind of values and its shape.
+
+    Every reader checks a dataset against its rule before it reads it
+    (:func:`railquake_cli.results.reader.read_dataset`): a value of another kind is never cast
+    into the reader's (a float state 1.7 is not "done"), an array of another shape never
+    broadcast."""
+
+    kind: str
+    """``float``, ``integer``, ``text`` (fixed-length bytes or variable-length strings) or
+    ``sessions`` (the compound rows of :data:`SESSION_DTYPE`)."""
+    dims: tuple[str | int | None, ...]
+    """Per axis: a size of the file by name (:data:`LAYOUT_SIZES`), a fixed size, or None (any
+    size: the track arrays grow with the longest case, the history with the search)."""
+    reads_as: str = "f8"
+    """The dtype the readers take it as; a stored number type that does not convert to it
+    exactly (``numpy.can_cast(..., "safe")``) is refused: an int16 state of 257 is not 1."""
+    required: bool = True
+    """Whether every results file this rq reads has it (the others belong to some versions or
+    studies only: realizations, limit modes, record hashes, the relative motion)."""
+    what: str = ""
+    """What it holds, in words, for the message when it is missing."""
+
+    def expected(self, sizes: Mapping[str, int]) -> str:
+        """``integers (int8) of shape (2, 1, 3) [record, speed, period]``: the rule in words,
+        with the file's ``sizes``."""
+        kinds = {
+            "float": "floating-point numbers",
+            "integer": f"integers ({np.dtype(self.reads_as).name} or narrower)",
+            "text": "text (fixed-length bytes or variable-length strings)",
+            "sessions": f"session rows (the {len(SESSION_DTYPE.names or ())} fields "
+            f"{(SESSION_DTYPE.names or ('',))[0]} ... {(SESSION_DTYPE.names or ('',))[-1]})",
+        }
+        if all(d is None for d in self.dims) and len(self.dims) == 1:
+            return f"{kinds[self.kind]}, one dimension of any length"
+        shape = ", ".join(
+            str(sizes[d]) if isinstance(d, str) and d in sizes else "any" if d is None else str(d)
+            for d in self.dims
+        )
+        names = [d if isinstance(d, str) else "" for d in self.dims]
+        axes = f" [{', '.join(n or '-' for n in names)}]" if any(names) else ""
+        return f"{kinds[self.kind]} of shape ({shape}{',' if len(self.dims) == 1 else ''}){axes}"
+
+
+LAYOUT_SIZES = ("record", "speed", "period", "measure", "realization")
+"""The sizes a rule's ``dims`` name: the lengths of ``axes/record``, ``axes/speed_kmh``,
+``axes/period_s`` and ``axes/measure``, and the file's ``realizations`` attribute (K)."""
+
+_CASE = ("record", "speed", "period")
+
+
+def _record_rule(kind: type, required: bool) -> DatasetRule:
+    by_type = {str: ("text", "O"), int: ("integer", "i8"), float: ("float", "f8")}
+    name, reads_as = by_type[kind]
+    return DatasetRule(name, ("record",), reads_as, required, "a field of the records table")
+
+
+DATASET_RULES: dict[str, DatasetRule] = {
+    "axes/record": DatasetRule("text", ("record",), "O", what="the record axis"),
+    "axes/speed_kmh": DatasetRule("float", ("speed",), what="the speed axis"),
+    "axes/period_s": DatasetRule("float", ("period",), what="the period axis"),
+    "axes/measure": DatasetRule("text", ("measure",), "O", what="the measure axis"),
+    **{
+        f"records/{name}": _record_rule(kind, name in ("id", "source", "dt_s", "npts"))
+        for name, kind in RECORD_FIELDS
+    },
+    "records/pga_g": DatasetRule("float", ("record",), what="each record's PGA"),
+    "records/content_sha256": DatasetRule(
+        "text", ("record",), "O", required=False, what="each record's content hash"
+    ),
+    "cases/state": DatasetRule("integer", _CASE, "i1", what="the case states"),
+    "cases/limit_pga_g": DatasetRule("float", _CASE, what="the limits"),
+    "cases/max_qp_at_limit": DatasetRule("float", _CASE, what="max Q/P at the limits"),
+    "cases/measures": DatasetRule("float", _CASE + ("measure",), what="the measures"),
+    "cases/n_evaluations": DatasetRule("integer", _CASE, "i2", what="the runs per case"),
+    "cases/wall_s": DatasetRule("float", _CASE, what="the wall times"),
+    "cases/message": DatasetRule("text", _CASE, "O", what="the messages"),
+    "cases/history": DatasetRule("float", _CASE + (None, 3), what="the search histories"),
+    "cases/track_npts": DatasetRule("integer", _CASE, "i4", what="the track records' lengths"),
+    "cases/track_dt_s": DatasetRule("float", _CASE, what="the track records' time steps"),
+    **{
+        f"cases/{name}": DatasetRule("float", _CASE + (None,), what="a limit state's motion")
+        for name in TRACK_DATASETS
+    },
+    **{
+        f"cases/{name}": DatasetRule(
+            "float", _CASE + (None,), required=False, what="a limit state's relative motion"
+        )
+        for name in TRACK_REL_DATASETS
+    },
+    "cases/limit_mode": DatasetRule("text", _CASE, "O", required=False, what="the limit modes"),
+    "cases/limit_mode_wheel": DatasetRule("text", _CASE, "O", required=False),
+    "cases/limit_mode_time_s": DatasetRule("float", _CASE, required=False),
+    "cases/realization_limit_pga_g": DatasetRule("float", _CASE + ("realization",), required=False),
+    "cases/realization_state": DatasetRule(
+        "integer", _CASE + ("realization",), "i1", required=False
+    ),
+    "cases/realization_n_evaluations": DatasetRule(
+        "integer", _CASE + ("realization",), "i2", required=False
+    ),
+    "cases/realization_measures": DatasetRule(
+        "float", _CASE + ("realization", "measure"), required=False
+    ),
+    "cases/realization_chosen": DatasetRule("integer", _CASE, "i1", required=False),
+    "cases/realization_track": DatasetRule(
+        "float", _CASE + ("realization", len(REALIZATION_TRACK_COMPONENTS), None), required=False
+    ),
+    "provenance/sessions": DatasetRule(
+        "sessions", (None,), "O", what="the table of sessions, one row per `rq run`"
+    ),
+}
+"""The rule of every dataset rq stores, by its path in the file (docs/results-format.md,
+"Layout"). A dataset the table does not name is an addition a newer rq made: ignored."""
+
+
+def _is_text(dtype: np.dtype[Any]) -> bool:
+    meta: Mapping[str, Any] = dtype.metadata or {}
+    return dtype.kind == "S" or (dtype.kind == "O" and meta.get("vlen") in (str, bytes))
+
+
+def _kind_ok(rule: DatasetRule, dtype: np.dtype[Any]) -> bool:
+    if rule.kind == "text":
+        return _is_text(dtype)
+    if rule.kind == "sessions":
+        fields: Mapping[str, Any] = dtype.fields or {}
+        return all(
+            name in fields
+            and (
+                fields[name][0].kind in "iu"
+                if SESSION_DTYPE[name].kind == "i"
+                else _is_text(fields[name][0])
+            )
+            for name in SESSION_DTYPE.names or ()
+        )
+    kinds = {"float": "f", "integer": "iu"}[rule.kind]
+    return dtype.kind in kinds and np.can_cast(dtype, np.dtype(rule.reads_as), "safe")
+
+
+def describe_stored(dtype: np.dtype[Any], shape: tuple[int, ...]) -> str:
+    """``float64 values of shape (2, 1, 3)``: what a dataset holds, in words."""
+    if dtype.fields:
+        what = f"compound rows (fields {', '.join(dtype.names or ())})"
+    elif _is_text(dtype):
+        what = "text" if dtype.kind == "O" else f"{dtype.itemsize}-byte text"
+    elif dtype.kind == "O":
+        what = "variable-length values"
+    else:
+        what = f"{dtype.name} values"
+    return f"{what} of shape {tuple(int(n) for n in shape)}"
+
+
+def layout_problem(
+    name: str,
+    dtype: np.dtype[Any] | None,
+    shape: tuple[int, ...] | None,
+    sizes: Mapping[str, int],
+) -> str | None:
+    """What is wrong with stored dataset ``name`` (``cases/state``) of ``dtype`` and ``shape``
+    (both None: absent) under its rule (:data:`DATASET_RULES`) and the file's ``sizes``
+    (:data:`LAYOUT_SIZES`; a size not known is not checked), in words to follow its name
+    (``holds float64 values of shape (2, 1, 3), expected integers ...``, ``is missing: ...``);
+    None when it follows its rule or has none."""
+    rule = DATASET_RULES.get(name)
+    if rule is None:
+        return None
+    if dtype is None or shape is None:
+        if not rule.required:
+            return None
+        what = f": {rule.what}" if rule.what else ""
+        return f"is missing{what}; expected {rule.expected(sizes)}"
+    fits = len(shape) == len(rule.dims) and all(
+        d is None
+        or (isinstance(d, int) and n == d)
+        or (isinstance(d, str) and sizes.get(d, n) == n)
+        for n, d in zip(shape, rule.dims, strict=True)
+    )
+    if fits and _kind_ok(rule, dtype):
+        return None
+    return f"holds {describe_stored(dtype, shape)}, expected {rule.expected(sizes)}"
+
+
 def safe_text(text: str) -> str:
     """``text`` with what UTF-8 cannot hold (the surrogates Python makes of a file name's
     non-UTF-8 bytes) replaced by U+FFFD, so it can be stored; valid text is unchanged."""

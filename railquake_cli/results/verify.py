@@ -22,7 +22,9 @@ from railquake_cli.errors import ResultsError
 from railquake_cli.results.reader import (
     damage_reason,
     digest_problems,
+    layout_problems,
     open_read,
+    read_dataset,
     read_header,
     read_results,
     value_problems,
@@ -104,8 +106,13 @@ def verify_results(path: Path | str) -> VerifyReport:
             file_problems.append(("(file structure)", str(exc).splitlines()[0] if str(exc) else ""))
         for name in digest_problems(f):
             file_problems.append((name, "checksum mismatch"))
+        layout = layout_problems(f)  # a dataset of another kind or shape, or a missing one
+        file_problems.extend(layout)
     res = None
-    if not file_problems or all(p[0].startswith("cases/") for p in file_problems):
+    unusable = {name for name, _ in layout}  # read by no reader: not read here either
+    if not unusable and (
+        not file_problems or all(p[0].startswith("cases/") for p in file_problems)
+    ):
         try:
             res = read_results(path, check_values=False)
         except ResultsError as exc:
@@ -116,10 +123,10 @@ def verify_results(path: Path | str) -> VerifyReport:
         state = res.state
         for p in value_problems(res):
             per_case.setdefault(p.index, []).append((p.array, p.what))
-    elif shape is not None:
+    elif shape is not None and "cases/state" not in unusable:
         try:
             with open_read(path) as f:
-                state = np.asarray(f["cases"]["state"][...], dtype=np.int8)
+                state = np.asarray(read_dataset(path, f["cases"]["state"]), dtype=np.int8)
         except (OSError, RuntimeError, ResultsError):
             state = None
     if state is not None:

@@ -272,7 +272,7 @@ class ResultsWriter:
             for name in CASE_DATASETS + REALIZATION_DATASETS:  # chunks a new case shares
                 if name in f["cases"]:
                     read_dataset(path, f["cases"][name])  # damaged: one line, nothing written
-            check_states(path, np.asarray(f["cases"]["state"][...]))
+            check_states(path, np.asarray(read_dataset(path, f["cases"]["state"])))
             derived = f.attrs.get("derived_from")
         if derived is not None:
             # a remeasured file's cases are the source's under another definition; cases run

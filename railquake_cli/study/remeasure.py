@@ -272,15 +272,15 @@ def _case_job(
 ) -> tuple[tuple[int, int, int], Any, Any]:
     """The measures of one case (and of each of its realizations) from the stored motion."""
     from railquake_cli.measures.definition import STORED_MEASURES, limit_state_measures
-    from railquake_cli.results.reader import open_h5_read, read_dataset
+    from railquake_cli.results.reader import dataset, layout_sizes, open_h5_read, read_dataset
     from railquake_cli.results.schema import REALIZATION_TRACK_COMPONENTS
 
     i, j, k = idx
     with open_h5_read(Path(path)) as f:
-        cases = f["cases"]
+        sizes = layout_sizes(f)  # once: every read below is checked against its rule
 
-        def get(name: str, sel: tuple[Any, ...]) -> Any:  # a damaged chunk: one line, exit 2
-            return read_dataset(path, cases[name], sel)
+        def get(name: str, sel: tuple[Any, ...]) -> Any:  # damaged or missing: one line, exit 2
+            return read_dataset(path, dataset(path, f, f"cases/{name}", sizes), sel, sizes)
 
         n = int(get("track_npts", (i, j, k)))
         dt = float(get("track_dt_s", (i, j, k)))

@@ -216,6 +216,63 @@ def test_a_hard_link_does_not_bypass_the_lock(runner, small, tmp_path):
     assert live.read_bytes() == small.read_bytes()
 
 
+case(
+    "run-o-hard-link-at-rename",
+    "options",
+    "`rq run -o alias.h5`, a hard link made the moment another `rq run`'s new results file (or "
+    "its rebuild of a killed run's file) has its name, before that run opens it again",
+    "exit 75",
+)
+
+
+def test_a_hard_link_made_as_the_file_gets_its_name_is_locked_out(runner, small, tmp_path):
+    """The writer's new inode is locked before it is renamed into place: a second name made of
+    the file at once (as a script would, seeing the file appear) is never unlocked. The first
+    run is paused at that moment (between the rename and the writer's reopening), a second
+    process runs through the hard link."""
+    from test_hostile import _KILLED_WRITER
+
+    from railquake_cli.results import ResultsWriter
+
+    study = _study(tmp_path)
+    second: dict[str, subprocess.CompletedProcess[str]] = {}
+    alias = tmp_path / "alias.h5"
+    real_open = ResultsWriter._open_swmr.__func__  # type: ignore[attr-defined]
+
+    def run_through_a_link(cls, path, *args):
+        if not second:  # the file has its name; the first run has not opened it again yet
+            os.link(path, alias)
+            second["run"] = subprocess.run(
+                [sys.executable, "-m", "railquake_cli", "run", str(study), "-o", str(alias), "-q"],
+                stdin=subprocess.DEVNULL,
+                capture_output=True,
+                text=True,
+                timeout=600,
+            )
+        return real_open(cls, path, *args)
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(ResultsWriter, "_open_swmr", classmethod(run_through_a_link))
+        out = tmp_path / "new.h5"
+        invoke(runner, ["run", study, "-o", out, "-q"], 0)  # a new file
+        done = second.pop("run")
+        assert done.returncode == 75, done.stderr
+        assert "another rq run" in done.stderr and os.path.samefile(out, alias)
+        assert read_results(out).count(CASE_DONE) == 1
+        assert len(read_results(out).sessions) == 1  # the second run wrote nothing into it
+
+        # a killed run's file, rebuilt (a new inode) by the run that resumes it
+        killed = tmp_path / "killed.h5"
+        killed.write_bytes(small.read_bytes())
+        subprocess.run([sys.executable, "-c", _KILLED_WRITER, str(killed)], check=False)
+        alias.unlink()
+        with OutputLock(killed):
+            ResultsWriter.resume(killed).close()
+        done = second.pop("run")
+        assert done.returncode == 75, done.stderr  # not 2: its study is another
+        assert os.path.samefile(killed, alias)
+
+
 # -- 4. a read-only output folder ---------------------------------------------------------------
 
 case(

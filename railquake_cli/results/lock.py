@@ -13,9 +13,11 @@ The lock file is found by name; a second name of the same file (a hard link, ``l
 B.h5``) has another lock file. So the run also holds a lock on the results file itself, on its
 inode: an open-file-description lock (``F_OFD_SETLK``, Linux) on one byte far beyond any data,
 which HDF5 never touches and readers never see (HDF5 locks with ``flock``, a separate kind). A
-run that finds it held exits 75 like one that finds the lock file held. The writer takes it
-again on the file it opened (:meth:`OutputLock.cover`) when a rebuild or a fresh start gave the
-results file a new inode.
+run that finds it held exits 75 like one that finds the lock file held. A new results file, or
+a rebuild of a killed run's file, is a new inode: the writer locks it while it still has its
+temporary name (:func:`cover_before_rename`, through the lock this process holds,
+:func:`held_lock`), so the inode is locked from the moment the results file's name is its;
+a second name made of it at that moment (``ln``) cannot be written by a second run.
 """
 
 from __future__ import annotations
@@ -79,6 +81,8 @@ class OutputLock:
             raise self._cannot(exc) from None
         self._fd = fd
         try:
+            info = os.fstat(fd)
+            _HELD[(info.st_dev, info.st_ino)] = self
             self.cover(self.results_path)
         except BaseException:
             self.release()
@@ -165,6 +169,8 @@ class OutputLock:
         )
 
     def release(self) -> None:
+        for key in [k for k, lock in _HELD.items() if lock is self]:
+            del _HELD[key]
         for fd in self._inode_fds:
             os.close(fd)  # releases the inode lock (an open-file-description lock)
         self._inode_fds = []
@@ -186,6 +192,31 @@ class OutputLock:
         tb: TracebackType | None,
     ) -> None:
         self.release()
+
+
+_HELD: dict[tuple[int, int], OutputLock] = {}
+"""The locks this process holds, by their lock file's (device, inode): :func:`held_lock`."""
+
+
+def held_lock(results_path: Path | str) -> OutputLock | None:
+    """The :class:`OutputLock` this process holds on ``results_path`` (found by its lock file,
+    whatever the spelling of the path), or None."""
+    try:
+        info = os.stat(lock_path(results_path))
+    except OSError:
+        return None
+    return _HELD.get((info.st_dev, info.st_ino))
+
+
+def cover_before_rename(results_path: Path | str, new_file: Path | str) -> None:
+    """Lock the inode of ``new_file``, written to become ``results_path`` (a new results file or
+    a rebuild, under its temporary name, before it is renamed into place), with the lock this
+    process holds on ``results_path`` (:func:`held_lock`; none held: nothing to do). Locked
+    after the rename, the file would have its name unlocked for a moment, and a hard link made
+    then would let a second run write it."""
+    lock = held_lock(results_path)
+    if lock is not None:
+        lock.cover(new_file)
 
 
 _CREATE = os.O_RDWR | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW

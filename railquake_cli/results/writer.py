@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 
 from railquake_cli.errors import ResultsError
 from railquake_cli.files import beside
+from railquake_cli.results.lock import cover_before_rename
 from railquake_cli.results.reader import (
     check_digests,
     check_states,
@@ -212,6 +213,7 @@ class ResultsWriter:
                     max_evaluations,
                     realizations,
                 )
+            cover_before_rename(path, tmp)  # its name is never unlocked (results/lock.py)
         return cls._open_swmr(path, command_line, workers, backend)
 
     @classmethod
@@ -660,6 +662,7 @@ def _rebuild(path: Path) -> None:
     try:
         with contextlib.redirect_stderr(noise), beside(path) as (tmp,):
             _rebuild_into(path, tmp)  # beside the file, renamed over it when complete
+            cover_before_rename(path, tmp)  # the new inode locked before it has the name
     finally:
         sys.unraisablehook = previous_hook
 

@@ -58,6 +58,60 @@ def temp_name(target: Path) -> Path:
     return target.with_name(f".{target.name}{TEMP_MARK}{os.getpid()}-{secrets.token_hex(4)}")
 
 
+_TEMP_NAME = re.compile(r"\.(?P<target>.+)" + re.escape(TEMP_MARK) + r"\d+-[0-9a-f]{8}")
+"""A name :func:`temp_name` makes: ``.NAME.rq-tmp-PID-RANDOM``."""
+_OLD_TEMP_SUFFIX = re.compile(r"\.tmp-\d+")
+"""What older rq appended to a results file's name for its rebuild: ``NAME.tmp-PID``."""
+
+
+def temporaries_beside(target: PathLike) -> list[Path]:
+    """The temporary files of ``target`` in its folder: ``.NAME.rq-tmp-PID-RANDOM``, which a
+    writer killed before its rename leaves (:func:`beside`), and ``NAME.tmp-PID``, an older rq's
+    rebuild; sorted. Only names: whether a writer is still at work on one cannot be told from
+    here (its PID may be another machine's, on a shared file system), so listing is safe and
+    removing is for the writer of ``target`` only, under its lock
+    (:func:`remove_temporaries_beside`)."""
+    p = Path(target)
+    try:
+        names = os.listdir(p.parent if str(p.parent) else ".")
+    except OSError:
+        return []
+    found = []
+    for name in names:
+        m = _TEMP_NAME.fullmatch(name)
+        if (m is not None and m.group("target") == p.name) or (
+            name.startswith(p.name) and _OLD_TEMP_SUFFIX.fullmatch(name[len(p.name) :])
+        ):
+            found.append(p.with_name(name))
+    return sorted(found)
+
+
+def temporaries_in(folder: PathLike) -> list[Path]:
+    """The temporary files rq's writers left in ``folder``, for any target in it
+    (``.NAME.rq-tmp-PID-RANDOM``: figures, track records, reports, exports, results files);
+    sorted. Listing only, as :func:`temporaries_beside`: one may belong to a write going on
+    now."""
+    f = Path(folder)
+    try:
+        names = os.listdir(f)
+    except OSError:
+        return []
+    return sorted(f / name for name in names if _TEMP_NAME.fullmatch(name))
+
+
+def remove_temporaries_beside(target: PathLike) -> list[Path]:
+    """Remove :func:`temporaries_beside` of ``target`` and return those removed (one that
+    cannot be removed is left and not returned). Only for the one writer of ``target``, holding
+    its lock (``rq run`` on its results file): the temporaries of that name are then its own,
+    left by an earlier run of it that was killed."""
+    removed = []
+    for tmp in temporaries_beside(target):
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+            removed.append(tmp)
+    return removed
+
+
 def error_errno(exc: BaseException) -> int | None:
     """The errno behind ``exc``: its ``errno`` attribute or, for HDF5's errors, the
     ``errno = N`` in the message."""

@@ -16,6 +16,7 @@ calls that create, rename or remove names in that folder.
 from __future__ import annotations
 
 import errno
+import json
 import os
 import re
 import signal
@@ -273,6 +274,64 @@ def test_a_hard_link_made_as_the_file_gets_its_name_is_locked_out(runner, small,
         assert os.path.samefile(killed, alias)
 
 
+# -- 3b. a writer killed before its rename: its temporary file is listed -----------------------
+
+case(
+    "kill-9-mid-output",
+    "fault",
+    "kill -9 of `rq track -o T.AT2` (beside the results file) and of `rq export --csv DIR` while "
+    "the output is flushed, then `rq status OUT.h5 [--json]`",
+    "exit 0, the temporary files named",
+)
+
+KILLED_AT_FSYNC = """
+import os, signal, sys
+os.fsync = lambda fd: os.kill(os.getpid(), signal.SIGKILL)  # kill -9 as the output is flushed
+from railquake_cli.cli.main import main
+sys.argv = ["rq", *sys.argv[1:]]
+main()
+"""
+
+
+def test_a_writer_killed_mid_output_leaves_a_temporary_that_status_names(runner, studied, tmp_path):
+    from railquake_cli.files import temporaries_beside, temporaries_in
+
+    results = tmp_path / "s.h5"
+    results.write_bytes(studied.read_bytes())
+    track = tmp_path / "t.AT2"
+    csv = tmp_path / "csv"
+    for args in (
+        ["track", results, *STUDIED, "-o", track],
+        ["export", results, "--csv", csv],
+    ):
+        killed = subprocess.run(
+            [sys.executable, "-c", KILLED_AT_FSYNC, *map(str, args)],
+            stdin=subprocess.DEVNULL,
+            capture_output=True,
+            timeout=300,
+        )
+        assert killed.returncode == -signal.SIGKILL, killed.stderr
+    assert not track.exists() and not (csv / "cases.csv").exists()  # nothing renamed into place
+    (left,) = temporaries_beside(track)
+    assert left.name.startswith(".t.AT2.rq-tmp-") and temporaries_in(tmp_path) == [left]
+    in_folder = temporaries_in(csv)  # every CSV file, written before any is renamed
+    assert {p.name.split(".rq-tmp-")[0] for p in in_folder} == {".cases.csv", ".records.csv"}
+
+    doc = json.loads(invoke(runner, ["status", results, "--json"], 0).stdout)
+    assert doc["stale_temporaries"] == [str(left)]
+    for key in ("cases_total", "cases_done", "cases_failed", "cases_censored", "config_sha256"):
+        assert key in doc  # the contract's keys are kept
+    text = invoke(runner, ["status", results], 0).stdout
+    assert "stale temporary files" in text and left.name in text.replace("\n", "")
+    assert left.exists()  # listed, never removed by a reader
+    # the results file's own (a killed rebuild's), which the next rq run removes under its lock
+    own = results.with_name(f".{results.name}.rq-tmp-1-0123abcd")
+    own.write_bytes(b"")
+    assert sorted(
+        json.loads(invoke(runner, ["status", results, "--json"], 0).stdout)["stale_temporaries"]
+    ) == sorted([str(own), str(left)])
+
+
 # -- 4. a read-only output folder ---------------------------------------------------------------
 
 case(
@@ -394,3 +453,26 @@ def test_a_full_disk_at_the_start_of_a_run_is_one_line(runner, tmp_path, monkeyp
         result = invoke(runner, ["run", study, "-o", logged, "-q", "--log", "/dev/full"], 0)
         assert "rq: warning: --log /dev/full: cannot write to it" in result.stderr
         assert read_results(logged).count(CASE_DONE) == 1
+
+
+def test_temporaries_are_listed_by_target_and_by_folder(tmp_path):
+    """Only names rq's writers make count: ``.NAME.rq-tmp-PID-RANDOM`` (and an older rq's
+    ``NAME.tmp-PID`` of a results file); removing is for the one writer of the target."""
+    from railquake_cli.files import (
+        remove_temporaries_beside,
+        temp_name,
+        temporaries_beside,
+        temporaries_in,
+    )
+
+    out = tmp_path / "OUT.h5"
+    mine = [temp_name(out), tmp_path / "OUT.h5.tmp-4242"]
+    others = [temp_name(tmp_path / "report.html"), temp_name(tmp_path / "OUT.h5x")]
+    users = [tmp_path / ".OUT.h5.rq-tmp-notes", tmp_path / "OUT.h5.tmp-old", tmp_path / "x.txt"]
+    for p in mine + others + users:
+        p.write_bytes(b"")
+    assert temporaries_beside(out) == sorted(mine)
+    assert temporaries_in(tmp_path) == sorted([mine[0], *others])
+    assert temporaries_beside(tmp_path / "missing" / "OUT.h5") == []
+    assert remove_temporaries_beside(out) == sorted(mine)
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(p.name for p in others + users)

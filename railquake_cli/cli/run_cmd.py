@@ -364,7 +364,12 @@ Example:
 def status_command(results: str, as_json: bool) -> None:
     """What a results file holds: cases total / done / censored / failed / pending, elapsed
     time, an estimate of the time left, the config hash and rq version, and every failed case
-    with its message. Works on a file being written or left by a killed run."""
+    with its message. Works on a file being written or left by a killed run.
+
+    Also names the temporary files rq's writers left beside its outputs (.NAME.rq-tmp-PID-RANDOM
+    in its folder and in its rq threshold inputs folder: a write killed before it finished; --json
+    key stale_temporaries). They are listed, never removed: `rq run` removes its results file's
+    own when it resumes it."""
     from railquake_cli.measures.definition import MeasureDefinition
 
     data = status_data(results)
@@ -404,6 +409,15 @@ def status_command(results: str, as_json: bool) -> None:
                 "damaged values",
                 f"{data['cases_damaged_values']} case(s) (see `rq verify {results}`; every "
                 "command that reduces them refuses the file)",
+            ]
+        )
+    if data["stale_temporaries"]:
+        rows.append(
+            [
+                "stale temporary files",
+                f"{len(data['stale_temporaries'])}: {', '.join(data['stale_temporaries'])} (left "
+                "by a write stopped before it finished, or one going on now; delete them once "
+                "no rq command writes there)",
             ]
         )
     derived = data["derived_from"]

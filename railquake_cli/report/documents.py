@@ -485,7 +485,26 @@ def status_data(path: str | Path) -> dict[str, Any]:
         "train_overrides": train.get("overrides", {}),
         "running_range_kmh": train.get("running_range_kmh"),
         "running_range_warning": train.get("running_range_warning"),
+        "stale_temporaries": [str(p) for p in stale_temporaries_of(path)],
     }
+
+
+def stale_temporaries_of(results: str | Path) -> list[Path]:
+    """The temporary files rq's writers left beside a results file's outputs: in its folder
+    (those of the results file itself, and of the figures, track records, reports and exports
+    written beside it: ``.NAME.rq-tmp-PID-RANDOM``; an older rq's ``OUT.h5.tmp-PID``) and in
+    ``rq threshold``'s inputs folder (``OUT.inputs``). A write killed before its rename leaves
+    one (``railquake_cli.files``); one may also be a write going on now. Listed, never removed
+    here."""
+    from railquake_cli.files import temporaries_beside, temporaries_in
+    from railquake_cli.study.threshold import inputs_folder
+
+    path = Path(results)
+    found = set(temporaries_in(path.parent)) | set(temporaries_beside(path))
+    inputs = inputs_folder(path)
+    if inputs.is_dir():
+        found |= set(temporaries_in(inputs))
+    return sorted(found)
 
 
 def _parse_time(text: str) -> _dt.datetime | None:

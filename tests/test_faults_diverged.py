@@ -119,6 +119,47 @@ def test_the_diverged_mode_is_shown_by_status_limits_report_and_export(unsafe_ru
     assert 'data-mode="diverged"' in page.read_text(encoding="utf-8")
 
 
+case(
+    "diverged-limits-csv",
+    "options",
+    "`rq limits --csv` (and `--json`) of a study whose limit was bracketed by a diverged run",
+    "exit 0, the CSV's diverged columns name the records as the JSON's `diverged_limits`",
+)
+
+
+def test_the_limits_csv_carries_the_diverged_brackets(unsafe_run, tmp_path):
+    import csv
+    import io
+
+    from click.testing import CliRunner
+
+    _, out, _ = unsafe_run
+    runner = CliRunner()
+    args = ["limits", "--period", "0.7", "--measure", "PA", "--results", out]
+    result = invoke(runner, args + ["--csv"], 0)
+    (row,) = list(csv.DictReader(io.StringIO(result.stdout)))
+    assert row["diverged_records"] == "RSN953_a" and row["diverged_governing"] == "1"
+    assert "bracketed by a diverged run" in result.stderr  # the note stays on stderr
+    doc = json.loads(invoke(runner, args + ["--json"], 0).stdout)
+    assert doc["diverged_limits"] == {
+        f"{float(row['speed_kmh']):g}": {
+            "records": row["diverged_records"].split(";"),
+            "governing": True,
+        }
+    }
+    # a study without diverged runs: the columns are there, empty
+    clean = tmp_path / "clean.h5"
+    with h5py.File(out, "r", locking=False) as f, h5py.File(clean, "w") as g:
+        for key in f:
+            f.copy(key, g)
+        for key, value in f.attrs.items():
+            g.attrs[key] = value
+    with h5py.File(clean, "r+", locking=False) as g:
+        g["cases/limit_mode"][0, 0, 0] = b"flange_climb"
+    rows = list(csv.DictReader(io.StringIO(invoke(runner, [*args[:-1], clean, "--csv"], 0).stdout)))
+    assert [(r["diverged_records"], r["diverged_governing"]) for r in rows] == [("", "0")]
+
+
 def test_on_diverged_fail_fails_the_case_as_before(tmp_path):
     from click.testing import CliRunner
 

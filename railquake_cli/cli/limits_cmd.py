@@ -89,13 +89,14 @@ def limits_command(
     note = interpolation_note(at, red.limits.periods_s)
     for message in limits_missing(period_s, picked):
         warn(message)
-    if not as_json:  # the JSON document carries them as diverged_limits
-        for message in limits_diverged_notes(limits_diverged(res, at, picked)):
+    diverged = limits_diverged(res, at, picked)
+    if not as_json:  # the JSON document carries them as diverged_limits (the CSV too: columns)
+        for message in limits_diverged_notes(diverged):
             info(f"note: {message}")
     if as_json:
         print_json(limits_document(res, red, period_s, name, origin, at, picked))
     elif as_csv:
-        table = limits_csv(period_s, name, at, picked)
+        table = limits_csv(period_s, name, at, picked, diverged)
         print_csv(table.header, table.rows)
     elif as_markdown:
         for line in limits_markdown(period_s, name, origin, at, picked, note):

@@ -12,6 +12,7 @@ prints.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -319,15 +320,34 @@ def _limits_rows(picked: list[Any]) -> list[list[Any]]:
     ]
 
 
-def limits_csv(period_s: float, name: str, at: LimitsAtPeriod, picked: list[Any]) -> Table:
-    """``rq limits --csv``: one row per speed of ``picked`` (from ``limits_selection``)."""
+def limits_csv(
+    period_s: float,
+    name: str,
+    at: LimitsAtPeriod,
+    picked: list[Any],
+    diverged: Mapping[float, Any] | None = None,
+) -> Table:
+    """``rq limits --csv``: one row per speed of ``picked`` (from ``limits_selection``).
+
+    ``diverged``: ``documents.limits_diverged`` of the same selection, per speed the records
+    whose limit at the period was bracketed by a diverged run: the columns
+    ``diverged_records`` (their IDs, separated by ``;``; empty when none) and
+    ``diverged_governing`` (1 when the governing record is one of them, else 0), as
+    ``rq limits --json``'s ``diverged_limits``."""
     header = ["speed_kmh", "limit", "p05", "p16", "median", "theta", "beta", "n_records"]
+    rows = []
+    for r, s in zip(_limits_rows(picked), picked, strict=True):
+        d = (diverged or {}).get(s.speed_kmh) or {"records": [], "governing": False}
+        rows.append(
+            [period_s, name, at.unit]
+            + r
+            + [s.governing_speed_kmh, ";".join(d["records"]), int(bool(d["governing"]))]
+        )
     return Table(
-        ["period_s", "measure", "unit"] + header + ["governing_speed_kmh"],
-        [
-            [period_s, name, at.unit] + r + [s.governing_speed_kmh]
-            for r, s in zip(_limits_rows(picked), picked, strict=True)
-        ],
+        ["period_s", "measure", "unit"]
+        + header
+        + ["governing_speed_kmh", "diverged_records", "diverged_governing"],
+        rows,
     )
 
 

@@ -403,3 +403,46 @@ def test_a_dataset_of_another_kind_or_shape_is_one_line(runner, studied, tmp_pat
     with pytest.raises(ResultsError, match=name):
         ResultsWriter.resume(path)
     assert path.read_bytes() == before  # refused before anything was written
+
+
+# -- 6. cells of fewer than 2 records -----------------------------------------------------------
+
+case(
+    "report-cells-of-one-record",
+    "results file",
+    "`rq report` / `rq check` of a study with cells where fewer than 2 records have a limit",
+    "exit 0, no warning; the missing fit's reason stated",
+)
+
+
+@pytest.mark.filterwarnings("error")
+def test_cells_of_one_record_give_a_reason_not_a_warning(runner, studied, tmp_path):
+    """A lognormal fit needs two values: with one, θ, β and P(derailment) are NaN and say why
+    (reduce.fragility's rule), and numpy's "Degrees of freedom <= 0" is never reached."""
+    from railquake_cli.reduce.bootstrap import derailment_probability
+    from railquake_cli.results import CASE_FAILED
+
+    _, finished = studied
+    path = tmp_path / "one.h5"
+    shutil.copyfile(finished, path)
+    with h5py.File(path, "r+", locking=False) as f:  # at T1 = 0.7 s one record has a limit
+        f["cases/state"][1, 0, 0] = CASE_FAILED
+    page = tmp_path / "r.html"
+    invoke(runner, ["report", path, "-o", page], 0)
+    text = page.read_text(encoding="utf-8")
+    assert "1 record(s) with a limit-state value, the lognormal fit needs 2" in text
+
+    rec = tmp_path / "track.AT2"
+    write_at2(rec, 0.05 * np.sin(np.arange(2000) * 0.05), 0.01)
+    check = ["check", rec, "--period", "0.7", "--speed", "300", "--measure", "PA"]
+    doc = json.loads(invoke(runner, check + ["--results", path, "--json"], 0).stdout)
+    assert doc["p_derailment"] is None and doc["fragility_beta"] is None
+    assert "the lognormal fit needs 2" in doc["p_derailment_reason"]
+    assert "the lognormal fit needs 2" in invoke(runner, check + ["--results", path], 0).stdout
+
+    x = np.full((3, 1, 1, 1), np.nan)
+    x[0] = 0.2
+    d = derailment_probability(x, 0, (0, 0), 0.0, 0, 0.2, n_resamples=50)
+    assert np.isnan([d.p, d.theta, d.beta]).all() and d.n_records == (1, 1) and d.reason
+    x[1] = 0.3
+    assert derailment_probability(x, 0, (0, 0), 0.0, 0, 0.2, n_resamples=50).reason == ""

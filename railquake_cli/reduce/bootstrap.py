@@ -66,6 +66,7 @@ from numpy.typing import NDArray
 from scipy.special import ndtr, ndtri
 from scipy.stats import t as student_t
 
+from railquake_cli.reduce.fragility import fit_lognormal
 from railquake_cli.results.schema import CASE_CENSORED, CASE_DONE, CASE_UNSAFE_AT_ZERO
 
 DEFAULT_RESAMPLES = 2000
@@ -597,6 +598,10 @@ class DerailmentProbability:
     theta: float
     beta: float
     n_resamples: int
+    n_records: tuple[int, int] = (0, 0)
+    """Records with a limit-state value at the two periods (the fit needs two at each)."""
+    reason: str = ""
+    """Why ``p``, ``theta`` and ``beta`` are NaN, in words (empty when they are numbers)."""
 
 
 def derailment_probability(
@@ -662,11 +667,26 @@ def derailment_probability(
         if boot.size
         else (math.nan, math.nan)
     )
-    with np.errstate(invalid="ignore"):
-        mean_l = np.nanmean(lx, axis=0)
-        sd_l = np.nanstd(lx, axis=0, ddof=1)
-    theta = float((1.0 - weight) * np.exp(mean_l[0]) + weight * np.exp(mean_l[1]))
-    beta = float((1.0 - weight) * sd_l[0] + weight * sd_l[1])
+    # θ and β by the limit table's rule (reduce.fragility): NaN where fewer than two records
+    # have a value, said in `reason` (numpy's ddof=1 deviation of one value warns instead)
+    fit = fit_lognormal(np.where(np.isfinite(lx), x, np.nan))
+    theta = float((1.0 - weight) * fit.theta[0] + weight * fit.theta[1])
+    beta = float((1.0 - weight) * fit.beta[0] + weight * fit.beta[1])
+    counts = (int(fit.n[0]), int(fit.n[1]))
+    reason = ""
+    if min(counts) < 2:
+        reason = (
+            f"{min(counts)} record(s) with a limit-state value, the lognormal fit needs 2: no "
+            "theta, beta or probability"
+        )
+    elif not math.isfinite(p_obs):
+        reason = "the records' limit-state values do not spread (beta 0): no probability"
     return DerailmentProbability(
-        p=p_obs, ci90=ci, theta=theta, beta=beta, n_resamples=int(n_resamples)
+        p=p_obs,
+        ci90=ci,
+        theta=theta,
+        beta=beta,
+        n_resamples=int(n_resamples),
+        n_records=counts,
+        reason=reason,
     )

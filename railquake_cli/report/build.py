@@ -275,13 +275,16 @@ def _fragility(
         for j, v in enumerate(lim.speeds_kmh):
             key = _key(v)
             limit = doc["limits"].get(key)
-            p = ci = None
+            p = ci = reason = None
             if limit is not None and limit > 0 and n_resamples > 0:
                 jg = int(np.flatnonzero(lim.speeds_kmh == doc["governing_speed_kmh"][key])[0])
                 pd = derailment_probability(
                     red.used_values, jg, (k, k), 0.0, m, limit, n_resamples=n_resamples, seed=seed
                 )
                 p, ci = _finite(pd.p), [_finite(c) for c in pd.ci90]
+                reason = pd.reason or None  # why there is no probability, when there is none
+                if p is None:
+                    ci = None
             rows.append(
                 {
                     "period_s": doc["period_s"],
@@ -295,6 +298,7 @@ def _fragility(
                     "limit": limit,
                     "p_at_limit": p,
                     "p_at_limit_ci90": ci,
+                    "p_at_limit_reason": reason,
                 }
             )
     return rows

@@ -77,6 +77,7 @@ class TrackCheck:
             "exceeded": verdict.exceeded,
             "p_derailment": pd.p,
             "p_derailment_ci90": list(pd.ci90),
+            "p_derailment_reason": pd.reason or None,
             "fragility_theta": pd.theta,
             "fragility_beta": pd.beta,
             "unit": self.unit,

@@ -416,7 +416,9 @@ def check_table(check: TrackCheck) -> Table:
             ["ratio", f"{verdict.ratio:.4f}"],
             [
                 "P(derailment)",
-                f"{pd.p:.3g} (90 %: {pd.ci90[0]:.3g}-{pd.ci90[1]:.3g}; lognormal over the "
+                f"- ({pd.reason})"
+                if pd.reason
+                else f"{pd.p:.3g} (90 %: {pd.ci90[0]:.3g}-{pd.ci90[1]:.3g}; lognormal over the "
                 f"records, θ {format_value(pd.theta)}, β {pd.beta:.3g})",
             ],
             ["verdict", verdict_text],

@@ -226,8 +226,8 @@ class DatasetRule:
     """What it holds, in words, for the message when it is missing."""
 
     def expected(self, sizes: Mapping[str, int]) -> str:
-        """``integers (int8) of shape (2, 1, 3) [record, speed, period]``: the rule in words,
-        with the file's ``sizes``."""
+        """The rule in words, with the file's ``sizes``: ``integers (int8 or narrower) of
+        shape (2, 1, 3) [record, speed, period]``."""
         kinds = {
             "float": "floating-point numbers",
             "integer": f"integers ({np.dtype(self.reads_as).name} or narrower)",

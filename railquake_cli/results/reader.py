@@ -729,11 +729,13 @@ _SIZE_AXES = (
 
 def _lookup(f: Any, name: str) -> Any:
     """The dataset ``name`` of the open file ``f`` (None: absent, or not a dataset)."""
+    import h5py
+
     try:
         obj = f[name]
     except (KeyError, ValueError, TypeError):
         return None
-    return obj if hasattr(obj, "shape") and hasattr(obj, "dtype") else None
+    return obj if isinstance(obj, h5py.Dataset) else None
 
 
 def layout_sizes(f: Any) -> dict[str, int]:
@@ -785,9 +787,9 @@ def dataset(
     sizes: Mapping[str, int] | None = None,
     required: bool = True,
 ) -> Any:
-    """The dataset ``name`` (``cases/state``) of the open results file ``f``, checked by its
-    rule (:func:`check_dataset`); a missing one is a ResultsError naming it (``required``) or
-    None."""
+    """The dataset ``name`` (``cases/state``) of the open results file ``f``, to read with
+    :func:`read_dataset` (which checks its rule); a missing one is a ResultsError naming it
+    (``required``) or None."""
     ds = _lookup(f, name)
     if ds is None:
         if not required:
@@ -799,7 +801,6 @@ def dataset(
             else None
         ) or "is missing"
         raise layout_error(path, name, problem)
-    check_dataset(path, ds, sizes)
     return ds
 
 

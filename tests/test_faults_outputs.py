@@ -16,6 +16,7 @@ calls that create, rename or remove names in that folder.
 from __future__ import annotations
 
 import errno
+import json
 import os
 import re
 import signal
@@ -216,6 +217,121 @@ def test_a_hard_link_does_not_bypass_the_lock(runner, small, tmp_path):
     assert live.read_bytes() == small.read_bytes()
 
 
+case(
+    "run-o-hard-link-at-rename",
+    "options",
+    "`rq run -o alias.h5`, a hard link made the moment another `rq run`'s new results file (or "
+    "its rebuild of a killed run's file) has its name, before that run opens it again",
+    "exit 75",
+)
+
+
+def test_a_hard_link_made_as_the_file_gets_its_name_is_locked_out(runner, small, tmp_path):
+    """The writer's new inode is locked before it is renamed into place: a second name made of
+    the file at once (as a script would, seeing the file appear) is never unlocked. The first
+    run is paused at that moment (between the rename and the writer's reopening), a second
+    process runs through the hard link."""
+    from test_hostile import _KILLED_WRITER
+
+    from railquake_cli.results import ResultsWriter
+
+    study = _study(tmp_path)
+    second: dict[str, subprocess.CompletedProcess[str]] = {}
+    alias = tmp_path / "alias.h5"
+    real_open = ResultsWriter._open_swmr.__func__  # type: ignore[attr-defined]
+
+    def run_through_a_link(cls, path, *args):
+        if not second:  # the file has its name; the first run has not opened it again yet
+            os.link(path, alias)
+            second["run"] = subprocess.run(
+                [sys.executable, "-m", "railquake_cli", "run", str(study), "-o", str(alias), "-q"],
+                stdin=subprocess.DEVNULL,
+                capture_output=True,
+                text=True,
+                timeout=600,
+            )
+        return real_open(cls, path, *args)
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(ResultsWriter, "_open_swmr", classmethod(run_through_a_link))
+        out = tmp_path / "new.h5"
+        invoke(runner, ["run", study, "-o", out, "-q"], 0)  # a new file
+        done = second.pop("run")
+        assert done.returncode == 75, done.stderr
+        assert "another rq run" in done.stderr and os.path.samefile(out, alias)
+        assert read_results(out).count(CASE_DONE) == 1
+        assert len(read_results(out).sessions) == 1  # the second run wrote nothing into it
+
+        # a killed run's file, rebuilt (a new inode) by the run that resumes it
+        killed = tmp_path / "killed.h5"
+        killed.write_bytes(small.read_bytes())
+        subprocess.run([sys.executable, "-c", _KILLED_WRITER, str(killed)], check=False)
+        alias.unlink()
+        with OutputLock(killed):
+            ResultsWriter.resume(killed).close()
+        done = second.pop("run")
+        assert done.returncode == 75, done.stderr  # not 2: its study is another
+        assert os.path.samefile(killed, alias)
+
+
+# -- 3b. a writer killed before its rename: its temporary file is listed -----------------------
+
+case(
+    "kill-9-mid-output",
+    "fault",
+    "kill -9 of `rq track -o T.AT2` (beside the results file) and of `rq export --csv DIR` while "
+    "the output is flushed, then `rq status OUT.h5 [--json]`",
+    "exit 0, the temporary files named",
+)
+
+KILLED_AT_FSYNC = """
+import os, signal, sys
+os.fsync = lambda fd: os.kill(os.getpid(), signal.SIGKILL)  # kill -9 as the output is flushed
+from railquake_cli.cli.main import main
+sys.argv = ["rq", *sys.argv[1:]]
+main()
+"""
+
+
+def test_a_writer_killed_mid_output_leaves_a_temporary_that_status_names(runner, studied, tmp_path):
+    from railquake_cli.files import temporaries_beside, temporaries_in
+
+    results = tmp_path / "s.h5"
+    results.write_bytes(studied.read_bytes())
+    track = tmp_path / "t.AT2"
+    csv = tmp_path / "csv"
+    for args in (
+        ["track", results, *STUDIED, "-o", track],
+        ["export", results, "--csv", csv],
+    ):
+        killed = subprocess.run(
+            [sys.executable, "-c", KILLED_AT_FSYNC, *map(str, args)],
+            stdin=subprocess.DEVNULL,
+            capture_output=True,
+            timeout=300,
+        )
+        assert killed.returncode == -signal.SIGKILL, killed.stderr
+    assert not track.exists() and not (csv / "cases.csv").exists()  # nothing renamed into place
+    (left,) = temporaries_beside(track)
+    assert left.name.startswith(".t.AT2.rq-tmp-") and temporaries_in(tmp_path) == [left]
+    in_folder = temporaries_in(csv)  # every CSV file, written before any is renamed
+    assert {p.name.split(".rq-tmp-")[0] for p in in_folder} == {".cases.csv", ".records.csv"}
+
+    doc = json.loads(invoke(runner, ["status", results, "--json"], 0).stdout)
+    assert doc["stale_temporaries"] == [str(left)]
+    for key in ("cases_total", "cases_done", "cases_failed", "cases_censored", "config_sha256"):
+        assert key in doc  # the contract's keys are kept
+    text = invoke(runner, ["status", results], 0).stdout
+    assert "stale temporary files" in text and left.name in text.replace("\n", "")
+    assert left.exists()  # listed, never removed by a reader
+    # the results file's own (a killed rebuild's), which the next rq run removes under its lock
+    own = results.with_name(f".{results.name}.rq-tmp-1-0123abcd")
+    own.write_bytes(b"")
+    assert sorted(
+        json.loads(invoke(runner, ["status", results, "--json"], 0).stdout)["stale_temporaries"]
+    ) == sorted([str(own), str(left)])
+
+
 # -- 4. a read-only output folder ---------------------------------------------------------------
 
 case(
@@ -337,3 +453,26 @@ def test_a_full_disk_at_the_start_of_a_run_is_one_line(runner, tmp_path, monkeyp
         result = invoke(runner, ["run", study, "-o", logged, "-q", "--log", "/dev/full"], 0)
         assert "rq: warning: --log /dev/full: cannot write to it" in result.stderr
         assert read_results(logged).count(CASE_DONE) == 1
+
+
+def test_temporaries_are_listed_by_target_and_by_folder(tmp_path):
+    """Only names rq's writers make count: ``.NAME.rq-tmp-PID-RANDOM`` (and an older rq's
+    ``NAME.tmp-PID`` of a results file); removing is for the one writer of the target."""
+    from railquake_cli.files import (
+        remove_temporaries_beside,
+        temp_name,
+        temporaries_beside,
+        temporaries_in,
+    )
+
+    out = tmp_path / "OUT.h5"
+    mine = [temp_name(out), tmp_path / "OUT.h5.tmp-4242"]
+    others = [temp_name(tmp_path / "report.html"), temp_name(tmp_path / "OUT.h5x")]
+    users = [tmp_path / ".OUT.h5.rq-tmp-notes", tmp_path / "OUT.h5.tmp-old", tmp_path / "x.txt"]
+    for p in mine + others + users:
+        p.write_bytes(b"")
+    assert temporaries_beside(out) == sorted(mine)
+    assert temporaries_in(tmp_path) == sorted([mine[0], *others])
+    assert temporaries_beside(tmp_path / "missing" / "OUT.h5") == []
+    assert remove_temporaries_beside(out) == sorted(mine)
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(p.name for p in others + users)

@@ -23,7 +23,12 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from railquake_cli.errors import InputError, RailquakeError, RunFailure
-from railquake_cli.files import TEMP_MARK, check_can_create, is_disk_full, write_error
+from railquake_cli.files import (
+    check_can_create,
+    is_disk_full,
+    remove_temporaries_beside,
+    write_error,
+)
 from railquake_cli.results import (
     CASE_FAILED,
     CASE_PENDING,
@@ -151,10 +156,7 @@ def _prepare_output(out: Path, resume: bool) -> dict[str, Any] | None:
     if not resume:  # a new file will be made: the folder must allow it
         check_can_create(out.parent, out)
     # temporaries beside the file left by a killed run (and by older rq: NAME.tmp-PID): ours now
-    for pattern in (f".{out.name}{TEMP_MARK}*", f"{out.name}.tmp-*"):
-        for stale in out.parent.glob(pattern):
-            with contextlib.suppress(OSError):
-                stale.unlink()
+    remove_temporaries_beside(out)
     if not resume:
         return None
     header = read_header(out)

@@ -206,7 +206,7 @@ class DatasetRule:
     """What one stored dataset of a results file must be: its kind of values and its shape.
 
     Every reader checks a dataset against its rule before it reads it
-    (:func:`railquake_cli.results.reader.read_dataset`): a value of another kind is never cast
+    (:func:`railquake_cli.results.integrity.read_dataset`): a value of another kind is never cast
     into the reader's (a float state 1.7 is not "done"), an array of another shape never
     broadcast."""
 

@@ -5,8 +5,8 @@ Every dataset is read block by block along its chunks over the case axes (record
 period), so a damaged chunk (a failed fletcher32 checksum, a chunk that does not decompress)
 is pinned to the cases it holds; every attribute of every object is read; the arrays written
 once (``axes/``, ``records/``) are compared with their stored sha256; the case states and the
-stored values are checked by the readers' own rules (:func:`~railquake_cli.results.reader.check_states`,
-:func:`~railquake_cli.results.reader.value_problems`).
+stored values are checked by the readers' own rules (:func:`~railquake_cli.results.integrity.check_states`,
+:func:`~railquake_cli.results.integrity.value_problems`).
 """
 
 from __future__ import annotations
@@ -19,16 +19,14 @@ from typing import Any
 import numpy as np
 
 from railquake_cli.errors import ResultsError
-from railquake_cli.results.reader import (
+from railquake_cli.results.integrity import (
     damage_reason,
     digest_problems,
     layout_problems,
-    open_read,
     read_dataset,
-    read_header,
-    read_results,
     value_problems,
 )
+from railquake_cli.results.reader import open_read, read_header, read_results
 from railquake_cli.results.schema import STATE_NAMES
 
 

@@ -26,15 +26,9 @@ from numpy.typing import NDArray
 
 from railquake_cli.errors import ResultsError
 from railquake_cli.files import beside
+from railquake_cli.results.integrity import check_digests, check_states, read_dataset
 from railquake_cli.results.lock import cover_before_rename
-from railquake_cli.results.reader import (
-    check_digests,
-    check_states,
-    check_writable,
-    open_h5_read,
-    read_dataset,
-    read_header,
-)
+from railquake_cli.results.reader import check_writable, open_h5_read, read_header
 from railquake_cli.results.schema import (
     CASE_PENDING,
     DIGEST_ATTR,

@@ -272,7 +272,8 @@ def _case_job(
 ) -> tuple[tuple[int, int, int], Any, Any]:
     """The measures of one case (and of each of its realizations) from the stored motion."""
     from railquake_cli.measures.definition import STORED_MEASURES, limit_state_measures
-    from railquake_cli.results.reader import dataset, layout_sizes, open_h5_read, read_dataset
+    from railquake_cli.results.integrity import dataset, layout_sizes, read_dataset
+    from railquake_cli.results.reader import open_h5_read
     from railquake_cli.results.schema import REALIZATION_TRACK_COMPONENTS
 
     i, j, k = idx

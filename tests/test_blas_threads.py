@@ -4,7 +4,9 @@ The case set-up's linear algebra (the bridge's eigen-solve, the car's K̂⁻¹) 
 order on two BLAS threads than on one, which moved a whole-record run's max Q/P by 3e-12
 (RSN953_a, 300 km/h, T1 = 0.5 s at its limit): a study run through the CLI (one thread, set by
 `rq`) and the same case through the library, a Dask worker or a user's OMP_NUM_THREADS=4 then
-disagreed in the last bits. `PreparedCase` pins the set-up to one thread (`_one_blas_thread`)."""
+disagreed in the last bits. `PreparedCase` pins the set-up to one thread (`_one_blas_thread`), so
+a case's numbers are bit-identical on one machine with one build whatever the BLAS thread count
+(docs/results-format.md, "Reproducibility"); across machines BLAS kernels differ anyway."""
 
 from __future__ import annotations
 

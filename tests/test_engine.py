@@ -70,6 +70,11 @@ def write_study(tmp_path: Path, text: str = TINY, name: str = "tiny.yaml") -> Pa
 
 
 def assert_same_results(a_path: Path, b_path: Path) -> None:
+    """Two results files of one study hold the same results bit for bit (every array of
+    ``COMPARED``, the messages, every track record and search history): rq's promise for runs
+    on one machine with one build, whatever the worker count, the backend or a resume
+    (docs/results-format.md, "Reproducibility"). Across machines the promise is a tolerance
+    (tests/tolerances.py); this helper is for two runs of one test session only."""
     a, b = read_results(a_path), read_results(b_path)
     assert a.config_sha256 == b.config_sha256
     for name in COMPARED:
@@ -195,6 +200,8 @@ def test_lowpass_removes_content_above_the_corner():
 
 
 def test_stop_and_resume_equals_an_uninterrupted_run(tiny_run, tmp_path):
+    """A study stopped after 3 cases and resumed gives the uninterrupted run's results, bit for
+    bit (one machine, one build: docs/results-format.md, "Reproducibility")."""
     study, _, reference = tiny_run
     path = tmp_path / "resumed.h5"
     counter = CaseCounter()
@@ -328,6 +335,8 @@ def test_criterion_window_default_and_arias(tmp_path):
 
 @pytest.mark.slow
 def test_two_workers_give_identical_results(tiny_run, tmp_path):
+    """Two worker processes give the one-worker run's results, bit for bit (one machine, one
+    build: docs/results-format.md, "Reproducibility")."""
     study, _, reference = tiny_run
     summary = run_study(study, tmp_path / "j2.h5", RunOptions(workers=2))
     assert summary.status == "complete"

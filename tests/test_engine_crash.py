@@ -2,7 +2,8 @@
 
 After every kill the file (if it was created at all) must open and hold every case the run had
 logged as finished, with exactly the values of an uninterrupted run; the next ``rq run`` resumes;
-the final file's results equal the uninterrupted run's.
+the final file's results equal the uninterrupted run's, bit for bit (one machine, one build:
+docs/results-format.md, "Reproducibility").
 """
 
 from __future__ import annotations

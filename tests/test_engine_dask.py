@@ -1,4 +1,6 @@
-"""``--backend dask`` against a real Dask cluster on loopback: results identical to loky's."""
+"""``--backend dask`` against a real Dask cluster on loopback: results identical to loky's, bit
+for bit (the workers run on this machine with this build: docs/results-format.md,
+"Reproducibility")."""
 
 from __future__ import annotations
 

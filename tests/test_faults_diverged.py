@@ -188,8 +188,9 @@ def test_an_older_file_resumes_with_the_behaviour_it_was_made_with(tmp_path):
 
 def test_no_divergence_no_change(tmp_path):
     """Where no run diverges the key changes nothing: the same study with ``unsafe`` and with
-    ``fail`` gives the same limits, bit for bit (the example's are checked by
-    tests/test_presets.py against the limits rq wrote before the key)."""
+    ``fail`` gives the same limits, bit for bit (both run here: one machine, one build; the
+    example's are checked by tests/test_presets.py against the limits rq wrote before the key,
+    to the cross-machine tolerances of tests/tolerances.py)."""
     from railquake_cli.study.config import load_study
     from railquake_cli.study.engine import run_study
 

@@ -122,7 +122,8 @@ case(
 def test_a_process_group_sigterm_keeps_the_cron_contract(tmp_path):
     """The workers ignore SIGTERM, the parent stops starting cases: the cases that were running
     are written (not failed, not lost), the file is partial, exit 0; the next run resumes it to
-    exactly the results of an uninterrupted run."""
+    exactly the results of an uninterrupted run, bit for bit (one machine, one build:
+    docs/results-format.md, "Reproducibility")."""
     study = write_study(tmp_path, STUDY, "signals.yaml")
     out, log = tmp_path / "signals.h5", tmp_path / "signals.log"
     proc = _start_run(study, out, log)

@@ -1,7 +1,8 @@
 """The geometry table (integrator.geometry_table, issue 24): every run of a prepared case passes
 the same wheelset positions over the same irregularity sample, so the first run keeps the
 positions, shape functions and irregularities and later runs read them. The table is a cache:
-a run gives the same bits with it, without it, and after a run that filled only part of it."""
+a run gives the same bits with it, without it, and after a run that filled only part of it (in
+one process: one machine, one build, docs/results-format.md, "Reproducibility")."""
 
 from __future__ import annotations
 

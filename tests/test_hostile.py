@@ -936,6 +936,8 @@ case(
 
 @pytest.mark.slow
 def test_a_killed_dask_worker_loses_nothing(tmp_path):
+    """A Dask worker killed mid-study: the run completes with the loky run's results, bit for
+    bit (one machine, one build: docs/results-format.md, "Reproducibility")."""
     import signal
 
     import distributed

@@ -94,6 +94,8 @@ def test_status_and_rank_report_the_realizations(k3_run):
 
 
 def test_interrupted_k3_study_resumes_to_the_same_results(k3_run):
+    """An interrupted K = 3 study resumes to the uninterrupted run's results and realizations,
+    bit for bit (one machine, one build: docs/results-format.md, "Reproducibility")."""
     _, three_path, d = k3_run
     study = load_study(d / "three.yaml")
     path = d / "resumed.h5"

@@ -65,6 +65,9 @@ def test_slice_text_replaces_only_the_periods():
 
 @pytest.mark.slow
 def test_a_period_slice_computes_the_same_cases_as_the_whole_study(tiny):
+    """A study cut into period slices computes each case bit for bit as the whole study does
+    (both run in this session: one machine, one build, docs/results-format.md,
+    "Reproducibility")."""
     whole = read_results(tiny / "whole.h5")
     for k, t in enumerate(whole.periods_s):
         part = read_results(tiny / f"T{t:.1f}.h5")

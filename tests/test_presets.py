@@ -186,6 +186,9 @@ def test_a_file_from_before_presets_names_the_nearest_preset():
 
 
 def test_the_reference_preset_reproduces_the_results_bit_for_bit(tmp_path):
+    """A study naming ``crh2-liu2021`` and the same study without it, run side by side: the same
+    identity and every result and track record bit for bit (one machine, one build:
+    docs/results-format.md, "Reproducibility")."""
     from railquake_cli.results import read_results
 
     plain = run_study_text(tmp_path, tiny_study("t"), "plain", min_done=1)
@@ -341,18 +344,24 @@ def test_train_stability_sees_hunting_where_the_eigenvalues_say_it_must(runner):
 
 
 @pytest.mark.slow
-def test_the_example_naming_crh2_liu2021_gives_the_committed_limits_bit_for_bit(tmp_path):
+def test_the_example_naming_crh2_liu2021_gives_the_committed_limits_and_measures(tmp_path):
     """The example study (configs/example.yaml, 48 cases) with ``train.preset: crh2-liu2021``
-    written in: the same identity and, bit for bit, the limits and stored measures that rq wrote
-    before presets existed (tests/data/example-limits-84889d1.json). The study runs with the
-    default ``search.on_diverged: unsafe`` (no run of the example diverges, so the limits are
-    those of the rq that failed a diverged run's case); with ``on_diverged: fail``, the behaviour
-    of that rq, written in, the identity is the reference's."""
-    import hashlib
+    written in: the same identity, states and limits as rq wrote before presets existed, and its
+    stored measures (tests/data/example-limits-84889d1.json). The study runs with the default
+    ``search.on_diverged: unsafe`` (no run of the example diverges, so the limits are those of
+    the rq that failed a diverged run's case); with ``on_diverged: fail``, the behaviour of that
+    rq, written in, the identity is the reference's.
 
+    The committed numbers were computed on other machines, so they are compared as rq promises
+    across machines (docs/results-format.md, "Reproducibility"; tests/tolerances.py): every limit
+    equal, but one final bracket where the case's search ran within ``QP_VERDICT_MARGIN`` of
+    Q/P = 0.8 (none of the example's does: its closest run is 1.8e-5 away), and every stored
+    measure within ``MEASURE_RTOL``. Bit for bit within one machine, naming the preset is the
+    same study: test_the_reference_preset_reproduces_the_results_bit_for_bit."""
     from railquake_cli.results import read_results
     from railquake_cli.study.config import load_study
     from railquake_cli.study.engine import RunOptions, run_study
+    from tests.tolerances import MEASURE_RTOL, limit_matches, search_margins
 
     ref = json.loads((ROOT / "tests" / "data" / "example-limits-84889d1.json").read_text())
     study = tmp_path / "example.yaml"
@@ -367,16 +376,46 @@ def test_the_example_naming_crh2_liu2021_gives_the_committed_limits_bit_for_bit(
     study.write_text(text)
     s = load_study(study)
     assert s.config.search.on_diverged == "unsafe"
+    search = s.config.search
+    assert search.method == "bisection" and search.relative_tolerance is None
+    bracket_g = search.pga_max_g / 2**search.steps  # the final bracket: 1/64 g
+    qp_limit = s.params.criterion.derailment_coefficient
     out = tmp_path / "example.h5"
     run_study(s, out, RunOptions(workers=2))
     r = read_results(out)
     assert [m.id for m in r.records] == ref["records"] and list(r.measures) == ref["measures"]
     assert r.state.tolist() == ref["state"]
-    got = [[[float(x).hex() for x in row] for row in plane] for plane in r.limit_pga_g]
-    assert got == ref["limit_pga_g"]
-    digest = hashlib.sha256(np.ascontiguousarray(r.measure_values).tobytes()).hexdigest()
-    assert digest == ref["measure_values_sha256"]
+    committed = np.vectorize(float.fromhex)(np.array(ref["limit_pga_g"]))
+    values = np.vectorize(float.fromhex)(np.array(ref["measure_values"]))
+    assert values.shape == r.measure_values.shape
+    for idx in np.ndindex(r.state.shape):
+        got, want = float(r.limit_pga_g[idx]), float(committed[idx])
+        margin = search_margins(r.history(*idx), qp_limit)
+        assert limit_matches(got, want, margin, bracket_g), (idx, got.hex(), want.hex(), margin)
+        if got != want:  # a grazing search judged the other way: another limit state
+            continue
+        np.testing.assert_allclose(
+            r.measure_values[idx], values[idx], rtol=MEASURE_RTOL, atol=0.0, err_msg=str(idx)
+        )
     assert "diverged" not in set(r.limit_mode.ravel().tolist())  # no run of it diverges
+
+
+def test_a_committed_limit_may_move_one_bracket_only_where_its_search_grazed_the_limit():
+    """tests/tolerances.py's rule for limits computed on another machine: equal, or one final
+    bracket where a run of the case's search came within QP_VERDICT_MARGIN of the Q/P limit."""
+    from tests.tolerances import QP_VERDICT_MARGIN, limit_matches, search_margins
+
+    far = np.array([[1.0, 0.95, 1], [0.5, 0.70, 0], [0.75, 0.81, 1]])
+    near = np.array([[1.0, 0.95, 1], [0.5, 0.8 * (1 - QP_VERDICT_MARGIN / 2), 0]])
+    assert search_margins(far, 0.8) == pytest.approx(0.0125)
+    assert search_margins(near, 0.8) < QP_VERDICT_MARGIN
+    assert search_margins(np.array([[1.0, math.inf, 1]]), 0.8) == math.inf  # a diverged run
+    bracket = 1 / 64
+    assert limit_matches(0.5, 0.5, search_margins(far, 0.8), bracket)
+    assert not limit_matches(0.5 + bracket, 0.5, search_margins(far, 0.8), bracket)
+    assert limit_matches(0.5 + bracket, 0.5, search_margins(near, 0.8), bracket)
+    assert limit_matches(0.5 - bracket, 0.5, search_margins(near, 0.8), bracket)
+    assert not limit_matches(0.5 + 2 * bracket, 0.5, search_margins(near, 0.8), bracket)
 
 
 def test_every_presets_running_range_follows_from_the_committed_quiet_bridge_runs():

@@ -22,6 +22,7 @@ from railquake_cli.model.params import (
 )
 from railquake_cli.model.run import prepare_case
 from railquake_cli.model.vehicle import build_car, bumpstop_force_N, secondary_lateral_vectors
+from tests.tolerances import RUN_PEAK_RTOL
 
 BUMPSTOP_CLEARANCE_M = 0.04  # a clearance of a few centimetres (DESIGN §2.1; unsourced)
 PLATEAU_TOL = 0.01  # quasi-static deflection on the stop vs the balance of the car body, relative
@@ -29,11 +30,13 @@ TWIN_RTOL = 1e-9
 
 # the committed behaviour without stops (before the stop was built): max Q/P, max ΔP/P0 and max
 # |H| of standard_case(cars=2, window_duration_s=1.0) at 0.3 g, written bit for bit by the numba
-# kernel on the development VM (2026-12-15, fixed-point force iteration); kept to 1e-9: the
-# row-major modal projection of the lateral loads (issue 12) changed a summation order, which
-# moved these by 2e-11 (a CPU may vectorise differently too)
+# kernel on the development VM (2026-12-15, fixed-point force iteration). Numbers from another
+# machine: kept to the cross-machine tolerance of a run's peaks (tests/tolerances.py,
+# RUN_PEAK_RTOL; docs/results-format.md, "Reproducibility"), not to their bits: the row-major
+# modal projection of the lateral loads (issue 12) changed a summation order, which moved these
+# by 2e-11, and kernels compiled for another CPU move a run's max Q/P by up to 1.3e-9
 COMMITTED_NO_STOP = (0.2890008889473494, 0.4050975398259549, 25219.003615364232)
-COMMITTED_RTOL = 1e-9
+COMMITTED_RTOL = RUN_PEAK_RTOL
 
 
 def test_default_is_no_bump_stop():

@@ -30,6 +30,12 @@ compiled for generic x86-64 vs the host (AMD EPYC, AVX2) worst 3.1e-9 (Sa0.2; th
 unchanged); kernel changes that reorder sums, limits unchanged, 1.7e-9 .. 6.6e-8
 (docs/performance.md). A model change moves measures by far more and is recommitted."""
 
+RUN_PEAK_RTOL = 1e-7
+"""A run's peak response (max Q/P, max ΔP/P0, max wheelset force |H|; float64 throughout) against
+a committed one, relative. Measured across instruction sets: the example's 384 runs, generic vs
+host kernels, max Q/P worst 1.3e-9; kernel changes that reorder sums 8.8e-9 (docs/performance.md).
+1e-7 leaves an order of magnitude over the latter; a model change moves them by far more."""
+
 QP_VERDICT_MARGIN = 1e-6
 """A run's max Q/P within this distance of the Q/P limit, relative to the limit, could be judged
 the other way on another machine: its case's limit may then move by one final bracket. Measured

@@ -33,8 +33,10 @@ unchanged); kernel changes that reorder sums, limits unchanged, 1.7e-9 .. 6.6e-8
 RUN_PEAK_RTOL = 1e-7
 """A run's peak response (max Q/P, max ΔP/P0, max wheelset force |H|; float64 throughout) against
 a committed one, relative. Measured across instruction sets: the example's 384 runs, generic vs
-host kernels, max Q/P worst 1.3e-9; kernel changes that reorder sums 8.8e-9 (docs/performance.md).
-1e-7 leaves an order of magnitude over the latter; a model change moves them by far more."""
+host kernels, max Q/P worst 1.3e-9; tests/test_lateral_bumpstop.py's committed run (development
+VM) against the AMD EPYC AVX2 host's kernels 7.4e-11, against generic x86-64 kernels 1.1e-10;
+kernel changes that reorder sums 8.8e-9 (docs/performance.md). 1e-7 leaves an order of
+magnitude over the latter; a model change moves them by far more."""
 
 QP_VERDICT_MARGIN = 1e-6
 """A run's max Q/P within this distance of the Q/P limit, relative to the limit, could be judged

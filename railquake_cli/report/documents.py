@@ -417,8 +417,8 @@ def status_data(path: str | Path) -> dict[str, Any]:
     """The content of ``rq status --json`` for a results file."""
     from railquake_cli import __version__
     from railquake_cli.results import STATE_NAMES, read_results
-    from railquake_cli.results.lock import is_locked
     from railquake_cli.results.integrity import value_problems
+    from railquake_cli.results.lock import is_locked
 
     res = read_results(path, check_values=False)  # status counts; damaged values are counted
     damaged = sorted({p.index for p in value_problems(res)})

@@ -133,3 +133,33 @@ def test_a_bad_law_is_refused(rates, forces, what):
 def test_a_bad_series_stiffness_is_refused():
     with pytest.raises(ParameterError, match="series_stiffness_Npm"):
         MaxwellDamper(DamperLaw.linear(1e5), 0.0)
+
+
+def test_train_show_lists_each_damper_with_its_series_stiffness_and_law():
+    """CLI.md's shape: every preset's yaw, secondary lateral and primary vertical damper with
+    ``series_stiffness_Npm`` (null: none) and its law; today's dampers are linear dashpots, so
+    two points whose slope is the preset's coefficient."""
+    import json
+
+    from click.testing import CliRunner
+
+    from railquake_cli.cli.main import cli
+    from railquake_cli.model.presets import load_preset, preset_names
+
+    coefficient = {
+        "yaw": "c_yaw_Nspm",
+        "secondary_lateral": "csy_Nspm",
+        "primary_vertical": "cpz_Nspm",
+    }
+    for name in preset_names():
+        r = CliRunner().invoke(cli, ["train", "show", name, "--json"])
+        assert r.exit_code == 0, r.output
+        dampers = json.loads(r.output)["dampers"]
+        assert set(dampers) == set(coefficient)
+        train = load_preset(name).train()
+        for key, field in coefficient.items():
+            d = dampers[key]
+            assert d["series_stiffness_Npm"] is None
+            (v0, f0), (v1, f1) = d["law"]
+            assert (v0, f0) == (0.0, 0.0)
+            assert f1 / v1 == pytest.approx(getattr(train, field), rel=1e-12), (name, key)

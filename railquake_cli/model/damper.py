@@ -184,3 +184,12 @@ def maxwell_force_history(
         f = maxwell_force_step(damper, f, float(v[n - 1]), float(v[n]), dt_s)
         out[n] = f
     return out
+
+
+def damper_document(damper: MaxwellDamper) -> dict[str, object]:
+    """A damper as ``rq train show --json`` lists it (CLI.md): its series stiffness (None: none)
+    and its law as [stroke rate m/s, force N] points for v ≥ 0 (a linear dashpot: two points)."""
+    return {
+        "series_stiffness_Npm": damper.series_stiffness_Npm,
+        "law": [[v, f] for v, f in zip(damper.law.rates_mps, damper.law.forces_N, strict=True)],
+    }

@@ -32,6 +32,7 @@ from typing import Any
 import yaml
 
 from railquake_cli.errors import ConfigError, ParameterError
+from railquake_cli.model.damper import DamperLaw, MaxwellDamper, damper_document
 from railquake_cli.model.params import ContactParams, ModelParams, TrainParams
 
 DEFAULT_PRESET = "crh2-liu2021"
@@ -163,6 +164,18 @@ class TrainPreset:
             "notes": self.notes,
             "base": self.base,
             "modes": self.modes(),
+            "dampers": {name: damper_document(d) for name, d in self.dampers().items()},
+        }
+
+    def dampers(self) -> dict[str, MaxwellDamper]:
+        """The car's dampers as elements (model/damper.py): the anti-yaw, secondary lateral and
+        primary vertical dampers, each per the preset's coefficient; all are linear dashpots
+        without series stiffness in the model as it stands."""
+        t = self.train()
+        return {
+            "yaw": MaxwellDamper(DamperLaw.linear(t.c_yaw_Nspm)),
+            "secondary_lateral": MaxwellDamper(DamperLaw.linear(t.csy_Nspm)),
+            "primary_vertical": MaxwellDamper(DamperLaw.linear(t.cpz_Nspm)),
         }
 
 

@@ -26,7 +26,7 @@ A has a positive real part; the critical speed is the lowest such V (grid scan, 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -123,27 +123,80 @@ def wheel_rail_matrices(
     return K, C
 
 
-def state_matrix(lin: LinearCar, speed_kmh: float) -> NDArray[np.float64]:
-    """The 62×62 first-order state matrix of the linearised car at ``speed_kmh``."""
+def state_matrix(
+    lin: LinearCar, speed_kmh: float, series_stiffness: Mapping[str, float] | None = None
+) -> NDArray[np.float64]:
+    """The first-order state matrix of the linearised car at ``speed_kmh``: 62×62, or, with
+    ``series_stiffness`` (element-name prefix → k_s [N/m], e.g. ``{"antiyaw": 8.82e6}``), with one
+    more state per matching damper: its force F_e, a Maxwell element of the element's damping c_e
+    (a law linearised at its first slope) in series with k_s::
+
+        M q̈ + (C − Σ c_e g_e g_eᵀ + C_wr) q̇ + (K + K_wr) q + Σ g_e F_e = 0
+        Ḟ_e = k_s (g_eᵀ q̇ − F_e / c_e)
+
+    (g_e the element's elongation row, ``Assembly.element_vector``). Without it (or with an empty
+    mapping) the matrix is the dashpot model's, unchanged."""
     Kw, Cw = wheel_rail_matrices(lin, speed_kmh / 3.6)
     M = lin.car.M
     Minv = np.diag(1.0 / np.diag(M))
     n = M.shape[0]
-    A = np.zeros((2 * n, 2 * n))
-    A[:n, n:] = np.eye(n)
-    A[n:, :n] = -Minv @ (lin.car.K + Kw)
-    A[n:, n:] = -Minv @ (lin.car.C + Cw)
+    if not series_stiffness:
+        A = np.zeros((2 * n, 2 * n))
+        A[:n, n:] = np.eye(n)
+        A[n:, :n] = -Minv @ (lin.car.K + Kw)
+        A[n:, n:] = -Minv @ (lin.car.C + Cw)
+        return A
+    els = maxwell_elements(lin.car, series_stiffness)
+    m = len(els)
+    C = lin.car.C.copy()
+    G = np.zeros((n, m))
+    for e, (g, c_e, _k) in enumerate(els):
+        C -= c_e * np.outer(g, g)
+        G[:, e] = g
+    k = np.array([x[2] for x in els])
+    c = np.array([x[1] for x in els])
+    A = np.zeros((2 * n + m, 2 * n + m))
+    A[:n, n : 2 * n] = np.eye(n)
+    A[n : 2 * n, :n] = -Minv @ (lin.car.K + Kw)
+    A[n : 2 * n, n : 2 * n] = -Minv @ (C + Cw)
+    A[n : 2 * n, 2 * n :] = -Minv @ G
+    A[2 * n :, n : 2 * n] = k[:, None] * G.T
+    A[2 * n :, 2 * n :] = np.diag(-k / c)
     return A
 
 
-def eigenvalues(lin: LinearCar, speed_kmh: float) -> NDArray[np.complex128]:
+def maxwell_elements(
+    car: CarModel, series_stiffness: Mapping[str, float]
+) -> list[tuple[NDArray[np.float64], float, float]]:
+    """(g_e, c_e, k_s) of every damper element whose name starts with a key of
+    ``series_stiffness`` (``antiyaw``, ``secondary``, ``primary``, or a longer prefix such as
+    ``secondary.bogie0``); a prefix that matches no damper is refused."""
+    out: list[tuple[NDArray[np.float64], float, float]] = []
+    for prefix, k in series_stiffness.items():
+        if not (math.isfinite(k) and k > 0):
+            raise ParameterError(f"stability: series stiffness of {prefix!r} = {k!r}: must be > 0")
+        hits = [
+            e for e in car.assembly.elements if e.name.startswith(prefix) and e.damping_Nspm > 0
+        ]
+        if not hits:
+            raise ParameterError(f"stability: {prefix!r} names no damper of the car")
+        out.extend((car.assembly.element_vector(e), e.damping_Nspm, float(k)) for e in hits)
+    return out
+
+
+def eigenvalues(
+    lin: LinearCar, speed_kmh: float, series_stiffness: Mapping[str, float] | None = None
+) -> NDArray[np.complex128]:
     """Eigenvalues of the state matrix at ``speed_kmh`` [1/s]."""
-    return np.asarray(np.linalg.eigvals(state_matrix(lin, speed_kmh)), dtype=np.complex128)
+    A = state_matrix(lin, speed_kmh, series_stiffness)
+    return np.asarray(np.linalg.eigvals(A), dtype=np.complex128)
 
 
-def max_real_part(lin: LinearCar, speed_kmh: float) -> float:
+def max_real_part(
+    lin: LinearCar, speed_kmh: float, series_stiffness: Mapping[str, float] | None = None
+) -> float:
     """Largest real part of the eigenvalues at ``speed_kmh`` [1/s] (> 0: unstable)."""
-    return float(np.max(eigenvalues(lin, speed_kmh).real))
+    return float(np.max(eigenvalues(lin, speed_kmh, series_stiffness).real))
 
 
 @dataclass(frozen=True)
@@ -173,11 +226,13 @@ def critical_speed(
     step_kmh: float = 10.0,
     tol_kmh: float = 0.1,
     creep: KalkerCoefficients | None = None,
+    series_stiffness: Mapping[str, float] | None = None,
 ) -> CriticalSpeed:
     """Lowest speed in [v_min, v_max] km/h with an eigenvalue of positive real part.
 
     Scans a grid of ``step_kmh``, then bisects between the last stable and the first unstable
-    grid speed to ``tol_kmh``.
+    grid speed to ``tol_kmh``. ``series_stiffness``: dampers as Maxwell elements
+    (:func:`state_matrix`).
     """
     if not (0 < v_min < v_max):
         raise ParameterError(f"critical_speed: need 0 < v_min < v_max (got {v_min}, {v_max})")
@@ -188,7 +243,7 @@ def critical_speed(
     md = np.empty(grid.size)
     first_bad = None
     for i, v in enumerate(grid):
-        ev = eigenvalues(lin, float(v))
+        ev = eigenvalues(lin, float(v), series_stiffness)
         mr[i] = float(np.max(ev.real))
         md[i] = _min_damping(ev)
         if first_bad is None and mr[i] > UNSTABLE_RE_TOL:
@@ -201,12 +256,12 @@ def critical_speed(
         lo, hi = float(grid[first_bad - 1]), float(grid[first_bad])
         while hi - lo > tol_kmh:
             mid = 0.5 * (lo + hi)
-            if max_real_part(lin, mid) > UNSTABLE_RE_TOL:
+            if max_real_part(lin, mid, series_stiffness) > UNSTABLE_RE_TOL:
                 hi = mid
             else:
                 lo = mid
         v_crit = hi
-    A = state_matrix(lin, v_crit)
+    A = state_matrix(lin, v_crit, series_stiffness)
     ev, vec = np.linalg.eig(A)
     k = int(np.argmax(ev.real))
     shape = np.abs(vec[: lin.car.n_dof, k]) * np.sqrt(np.diag(lin.car.M))

@@ -46,10 +46,10 @@ from railquake_cli.model.bridge import BridgeModel, build_bridge, spans_needed
 from railquake_cli.model.contact import contact_vector
 from railquake_cli.model.params import ModelParams
 from railquake_cli.model.track_record import (
-    TRACK_DT_MAX_S,
     TrackRecord,
     box_average,
     ground_velocity_displacement,
+    samples_and_steps,
 )
 
 DEFAULT_TAIL_S = 8.0
@@ -226,8 +226,7 @@ class PreparedCase:
         sol = params.solver
         # track-surface output: r samples per record sample so that its step is <= 5 ms;
         # integration: m steps per record sample, a multiple of r
-        r = max(1, int(math.ceil(record_dt_s / TRACK_DT_MAX_S - 1e-9)))
-        m = r * max(1, int(math.ceil(record_dt_s / (r * sol.dt_s) - 1e-9)))
+        r, m = samples_and_steps(record_dt_s, sol.dt_s)
         self.dt_s = record_dt_s / m
         self.sample_every = m // r
         self.track_dt_s = record_dt_s / r
@@ -698,8 +697,7 @@ def bridge_alone_response(
     if acc.ndim != 1 or acc.size < 2 or pga <= 0 or not np.all(np.isfinite(acc)):
         raise ParameterError("record: the acceleration must be a finite, non-zero 1-D array")
     sol = params.solver
-    r = max(1, int(math.ceil(record_dt_s / TRACK_DT_MAX_S - 1e-9)))
-    m = r * max(1, int(math.ceil(record_dt_s / (r * sol.dt_s) - 1e-9)))
+    r, m = samples_and_steps(record_dt_s, sol.dt_s)
     dt = record_dt_s / m
     every = m // r
     n_rec = (acc.size - 1) * m

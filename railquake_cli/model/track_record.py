@@ -5,6 +5,7 @@ turns the integrator's steps into its samples, and the ground's exact velocity a
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -12,6 +13,15 @@ from numpy.typing import NDArray
 
 TRACK_DT_MAX_S = 0.005
 """Largest sample interval of the returned track-surface acceleration [s] (Nyquist >= 100 Hz)."""
+
+
+def samples_and_steps(record_dt_s: float, solver_dt_s: float) -> tuple[int, int]:
+    """(r, m) for a record sampled at ``record_dt_s``: r track-surface samples per record sample,
+    so that the track's step is at most :data:`TRACK_DT_MAX_S`, and m integration steps per record
+    sample, a multiple of r, so that the step is at most ``solver_dt_s``."""
+    r = max(1, int(math.ceil(record_dt_s / TRACK_DT_MAX_S - 1e-9)))
+    m = r * max(1, int(math.ceil(record_dt_s / (r * solver_dt_s) - 1e-9)))
+    return r, m
 
 
 @dataclass(frozen=True)

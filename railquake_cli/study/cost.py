@@ -82,11 +82,10 @@ def run_shape(
     arithmetic as ``model.run.PreparedCase`` (the step a whole fraction of the record's
     interval and of the track output's, the pre-roll whole record samples)."""
     from railquake_cli.model.bridge import spans_needed
-    from railquake_cli.model.track_record import TRACK_DT_MAX_S
+    from railquake_cli.model.track_record import samples_and_steps
 
     sol, bridge, train = params.solver, params.bridge, params.train
-    r = max(1, int(math.ceil(record_dt_s / TRACK_DT_MAX_S - 1e-9)))
-    m = r * max(1, int(math.ceil(record_dt_s / (r * sol.dt_s) - 1e-9)))
+    _, m = samples_and_steps(record_dt_s, sol.dt_s)
     dt = record_dt_s / m
     i0 = int(round(window_s[0] / record_dt_s))
     i1 = int(round(window_s[1] / record_dt_s))

@@ -137,8 +137,9 @@ def test_a_bad_series_stiffness_is_refused():
 
 def test_train_show_lists_each_damper_with_its_series_stiffness_and_law():
     """CLI.md's shape: every preset's yaw, secondary lateral and primary vertical damper with
-    ``series_stiffness_Npm`` (null: none) and its law; today's dampers are linear dashpots, so
-    two points whose slope is the preset's coefficient."""
+    ``series_stiffness_Npm`` (null: none) and its law. A preset's damper element is listed as
+    given (its points, its series stiffness, the dashpot in parallel); without one, the linear
+    dashpot of the preset's coefficient: two points whose slope is that coefficient."""
     import json
 
     from click.testing import CliRunner
@@ -146,20 +147,31 @@ def test_train_show_lists_each_damper_with_its_series_stiffness_and_law():
     from railquake_cli.cli.main import cli
     from railquake_cli.model.presets import load_preset, preset_names
 
-    coefficient = {
-        "yaw": "c_yaw_Nspm",
-        "secondary_lateral": "csy_Nspm",
-        "primary_vertical": "cpz_Nspm",
+    fields = {
+        "yaw": ("yaw_damper", "c_yaw_Nspm"),
+        "secondary_lateral": ("secondary_lateral_damper", "csy_Nspm"),
+        "primary_vertical": ("primary_vertical_damper", "cpz_Nspm"),
     }
+    elements = 0
     for name in preset_names():
         r = CliRunner().invoke(cli, ["train", "show", name, "--json"])
         assert r.exit_code == 0, r.output
         dampers = json.loads(r.output)["dampers"]
-        assert set(dampers) == set(coefficient)
+        assert set(dampers) == set(fields)
         train = load_preset(name).train()
-        for key, field in coefficient.items():
+        for key, (element, coefficient) in fields.items():
             d = dampers[key]
-            assert d["series_stiffness_Npm"] is None
-            (v0, f0), (v1, f1) = d["law"]
-            assert (v0, f0) == (0.0, 0.0)
-            assert f1 / v1 == pytest.approx(getattr(train, field), rel=1e-12), (name, key)
+            damper = getattr(train, element)
+            if damper is None:
+                assert d["series_stiffness_Npm"] is None
+                (v0, f0), (v1, f1) = d["law"]
+                assert (v0, f0) == (0.0, 0.0)
+                assert f1 / v1 == pytest.approx(getattr(train, coefficient), rel=1e-12), name
+            else:
+                elements += 1
+                assert d["series_stiffness_Npm"] == damper.series_stiffness_Npm
+                assert [tuple(p) for p in d["law"]] == list(
+                    zip(damper.law.rates_mps, damper.law.forces_N, strict=True)
+                )
+                assert d["parallel_dashpot_Nspm"] == getattr(train, coefficient)
+    assert elements == 4  # crh380a-sditt's three, crh2-liu2021-sourced's yaw damper

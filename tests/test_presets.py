@@ -74,9 +74,14 @@ def test_the_per_bogie_reading_halves_the_secondary_dampers_and_nothing_else():
 def test_the_sourced_preset_cites_what_it_changes():
     p = load_preset("crh2-liu2021-sourced")
     changed = {q.key: q for q in p.changed_from_base()}
-    assert set(changed) == {"train.c_yaw_Nspm", "contact.conicity"}
-    assert all(q.source is not None for q in changed.values())
-    assert changed["train.c_yaw_Nspm"].value == 3.0e5
+    assert set(changed) == {"train.c_yaw_Nspm", "train.yaw_damper", "contact.conicity"}
+    assert changed["train.yaw_damper"].source is not None
+    assert changed["contact.conicity"].source is not None
+    assert changed["train.c_yaw_Nspm"].value == 0.0  # the yaw damper is the element alone
+    yaw = p.train().yaw_damper
+    assert yaw.series_stiffness_Npm == 1.0e7
+    assert yaw.law.slopes_Nspm == pytest.approx((3.0e5, 2.0e4))
+    assert yaw.law.force(0.01) == pytest.approx(3000.0)
     assert changed["contact.conicity"].value == 0.04
 
 
@@ -312,28 +317,26 @@ def test_sigma_y_criterion_pieces_against_hand_values():
 
 
 def test_train_stability_sees_hunting_where_the_eigenvalues_say_it_must(runner):
-    """The sourced preset is linearly unstable from 317 km/h: at 350 km/h the quiet bridge
-    run must hunt; the reference preset at 250 km/h must not (the two ends of the check)."""
+    """The sourced preset's yaw damper read as a linear dashpot of its first slope (no series
+    stiffness, no blow-off) is linearly unstable from 317 km/h: at 350 km/h the quiet bridge run
+    must hunt; as published (a Maxwell element) it is linearly stable and runs clean there; the
+    reference preset at 250 km/h must not hunt (the two ends of the check)."""
     from railquake_cli.cli.main import cli
 
-    r = runner.invoke(
-        cli,
-        [
-            "train",
-            "stability",
-            "crh2-liu2021-sourced",
-            "--speeds",
-            "350",
-            "--duration",
-            "20",
-            "--json",
-        ],
-    )
+    args = ["train", "stability", "crh2-liu2021-sourced", "--speeds", "350", "--duration", "20"]
+    dashpot = ["--set", "train.yaw_damper=null", "--set", "train.c_yaw_Nspm=3e5"]
+    r = runner.invoke(cli, [*args, *dashpot, "--json"])
     assert r.exit_code == 0, r.output
     doc = json.loads(r.stdout)
     assert doc["linear_critical_speed_kmh"] == pytest.approx(317.2, abs=0.5)
     (run,) = doc["speeds"]
     assert run["hunting"] and run["limit_cycle"]
+    r = runner.invoke(cli, [*args, "--json"])
+    assert r.exit_code == 0, r.output
+    doc = json.loads(r.stdout)
+    assert doc["linear_critical_speed_kmh"] is None  # stable to 800 km/h
+    (run,) = doc["speeds"]
+    assert not run["hunting"] and not run["unsafe"]
     r = runner.invoke(
         cli, ["train", "stability", "crh2-liu2021", "--speeds", "250", "--duration", "20", "--json"]
     )
@@ -423,7 +426,7 @@ def test_every_presets_running_range_follows_from_the_committed_quiet_bridge_run
     """docs/vehicle/running-range.json (research/vehicle/running_range.py: one car, 60 s, three
     irregularity seeds, 200–420 km/h) backs each preset's stated range: the highest speed at which
     no seed's run hunts or exceeds Q/P, rounded down to 50 km/h, and below the linear critical
-    speed."""
+    speed (where there is one below 800 km/h)."""
     doc = json.loads((ROOT / "docs" / "vehicle" / "running-range.json").read_text())
     assert {p["preset"] for p in doc["presets"]} == set(preset_names())
     for p in doc["presets"]:
@@ -436,7 +439,8 @@ def test_every_presets_running_range_follows_from_the_committed_quiet_bridge_run
         assert clean == p["runs_without_hunting_to_kmh"], p["preset"]
         stated = load_preset(p["preset"]).running_range_kmh
         assert stated == 50.0 * (clean // 50), p["preset"]
-        assert stated < p["linear_critical_speed_kmh"], p["preset"]
+        critical = p["linear_critical_speed_kmh"]  # None: linearly stable to 800 km/h
+        assert critical is None or stated < critical, p["preset"]
         assert len(p["runs"]) == len(doc["seeds"]) == 3
 
 

@@ -26,6 +26,7 @@ from railquake_cli.model.bridge import BridgeModel
 from railquake_cli.model.contact import contact_vector as _contact_vector
 from railquake_cli.model.creep import static_creep_coefficients
 from railquake_cli.model.params import ContactParams, SolverParams, TrainParams
+from railquake_cli.model.damper import law_arrays
 
 
 @dataclass(frozen=True)
@@ -144,6 +145,7 @@ def drive_kernel(
     kernel: str = "numba",
     irregularity: NDArray[np.float64] | None = None,
     irregularity_dx_m: float = 1.0,
+    maxwell: tuple[NDArray[np.float64], list] | None = None,
 ) -> KernelOutput:
     """Run the model's kernel on one hand-built car starting with its reference point at x0.
 
@@ -182,6 +184,8 @@ def drive_kernel(
     limits = np.array([np.inf, np.inf, np.inf])
     fn = integrator.run_kernel_numba if kernel == "numba" else integrator.run_kernel_numpy
     tacc, tvel, tdisp, tw = (np.zeros(ns) for _ in range(4))
+    rows, dampers = maxwell if maxwell is not None else (np.zeros((0, vehicle.M.shape[0])), [])
+    mx_args = (*integrator.maxwell_csr(np.asarray(rows, dtype=np.float64)), *law_arrays(dampers))
     u0 = np.ascontiguousarray(vehicle.U0[None, :], dtype=np.float64)
     nm = bridge.omega_rps.size
     stats = fn(
@@ -193,7 +197,7 @@ def drive_kernel(
         np.array([float(x0_m)]), np.ascontiguousarray(vehicle.ws_x, dtype=np.float64),
         float(speed_mps), u0, np.zeros_like(u0),
         int(vehicle.probe_dof), np.ascontiguousarray(cp, dtype=np.float64),
-        np.zeros((0, u0.shape[1])), np.array([np.inf, 1.0]), int(bridge.n_spans), bgeo, bridge.omega_rps, bridge.zeta, bridge.gamma,
+        np.zeros((0, u0.shape[1])), np.array([np.inf, 1.0]), *mx_args, int(bridge.n_spans), bgeo, bridge.omega_rps, bridge.zeta, bridge.gamma,
         np.ascontiguousarray(bridge.lat_phi), int(bridge.n_lat_modes), int(bridge.n_lat_local),
         int(bridge.vert_offset), int(bridge.n_vert), bridge.vert_scale, int(bridge.tors_offset),
         int(bridge.n_tors), bridge.tors_scale, np.ascontiguousarray(obs, dtype=np.float64),

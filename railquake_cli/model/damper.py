@@ -33,9 +33,11 @@ L-stability does not show.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
@@ -149,26 +151,47 @@ def maxwell_force_step(
     F_n with stroke rates ẋ_n = ``rate0_mps`` and ẋ_{n+1} = ``rate1_mps``; without series
     stiffness the law's force at ẋ_{n+1}.
 
-    F_{n+1} + h·g(F_{n+1}) = F_n + h·(ẋ_n + ẋ_{n+1} − g(F_n)),   h = ½Δt·k_s."""
+    F_{n+1} + h·g(F_{n+1}) = F_n + h·(ẋ_n + ẋ_{n+1} − g(F_n)),   h = ½Δt·k_s.
+
+    The same arithmetic as the integrator's kernels (:func:`force_step`, run here by the Python
+    interpreter)."""
     k = damper.series_stiffness_Npm
     law = damper.law
     if k is None:
         return law.force(rate1_mps)
-    h = 0.5 * dt_s * k
-    rhs = force_N + h * (rate0_mps + rate1_mps - law.rate(force_N))
-    # F + h·g(F) = rhs: odd, increasing, piecewise linear in F with breakpoints at the law's
-    # forces; find the segment of |rhs| and solve on it
+    v, f = np.asarray(law.rates_mps), np.asarray(law.forces_N)
+    return float(force_step.py_func(force_N, rate0_mps, rate1_mps, dt_s, k, v, f, v.size))
+
+
+@numba.njit(cache=True, inline="always")
+def odd_interp(x, xs, ys, n):  # noqa: ANN001, ANN201
+    """The odd, piecewise-linear function through the first ``n`` points (xs, ys) for x ≥ 0,
+    extended by its last slope (the kernels' form of :func:`_odd_interp`)."""
+    s = 1.0 if x >= 0 else -1.0
+    a = abs(x)
+    i = 0
+    while i < n - 2 and a > xs[i + 1]:
+        i += 1
+    slope = (ys[i + 1] - ys[i]) / (xs[i + 1] - xs[i])
+    return s * (ys[i] + slope * (a - xs[i]))
+
+
+@numba.njit(cache=True, inline="always")
+def force_step(force, rate0, rate1, dt, k, rates, forces, n):  # noqa: ANN001, ANN201, PLR0913
+    """One trapezoidal step of a Maxwell element (series stiffness ``k``, law through the first
+    ``n`` points of ``rates``/``forces``), solved exactly: the integrator's kernels, the numpy
+    twin and :func:`maxwell_force_step` all call it. F + h·g(F) is odd, increasing and piecewise
+    linear with breakpoints at the law's forces: one pass over its segments finds the root."""
+    h = 0.5 * dt * k
+    rhs = force + h * (rate0 + rate1 - odd_interp(force, forces, rates, n))
     s = 1.0 if rhs >= 0 else -1.0
     r = abs(rhs)
-    fs, vs = law.forces_N, law.rates_mps
-    n = len(fs)
     i = 0
-    while i < n - 2 and r > fs[i + 1] + h * vs[i + 1]:
+    while i < n - 2 and r > forces[i + 1] + h * rates[i + 1]:
         i += 1
-    inv_slope = (vs[i + 1] - vs[i]) / (fs[i + 1] - fs[i])  # dg/dF on the segment
+    inv_slope = (rates[i + 1] - rates[i]) / (forces[i + 1] - forces[i])  # dg/dF on the segment
     # F + h·(v_i + inv_slope·(F − f_i)) = r
-    f_new = (r - h * (vs[i] - inv_slope * fs[i])) / (1.0 + h * inv_slope)
-    return s * f_new
+    return s * (r - h * (rates[i] - inv_slope * forces[i])) / (1.0 + h * inv_slope)
 
 
 def maxwell_force_history(
@@ -193,3 +216,126 @@ def damper_document(damper: MaxwellDamper) -> dict[str, object]:
         "series_stiffness_Npm": damper.series_stiffness_Npm,
         "law": [[v, f] for v, f in zip(damper.law.rates_mps, damper.law.forces_N, strict=True)],
     }
+
+
+LAW_POINTS_MAX = 8
+"""The most points a damper law may have (the kernels hold every law in a fixed-width row)."""
+
+
+def damper_from_config(value: Any, where: str) -> MaxwellDamper | None:
+    """A damper from its config form (docs/config.md, ``train``): None, a MaxwellDamper, or a
+    mapping ``{series_stiffness_Npm: k or null, law: …}`` whose law is one of
+
+    - ``{c_Nspm: c}``: a linear dashpot;
+    - ``{slopes_Nspm: [c1, c2, …], breakpoints_mps: [v1, …]}``: slope c1 up to v1, c2 above it …;
+    - ``[[0, 0], [v1, F1], …]``: the law's points [stroke rate m/s, force N] for v ≥ 0.
+
+    A law with more than one slope needs a series stiffness (a stiff dashpot without one cannot
+    be integrated with the suspension's factorised step; every published blow-off damper has
+    one). ParameterError naming ``where`` otherwise."""
+    if value is None or isinstance(value, MaxwellDamper):
+        return value
+    if not isinstance(value, Mapping):
+        raise ParameterError(
+            f"{where} = {value!r}: expected a mapping {{series_stiffness_Npm: …, law: …}} or null"
+        )
+    unknown = sorted(set(value) - {"series_stiffness_Npm", "law"})
+    if unknown or "law" not in value:
+        raise ParameterError(
+            f"{where}: keys {', '.join(sorted(value))}; expected series_stiffness_Npm and law"
+        )
+    law = _law_from_config(value["law"], f"{where}.law")
+    k = value.get("series_stiffness_Npm")
+    if k is not None and (isinstance(k, bool) or not isinstance(k, int | float)):
+        raise ParameterError(f"{where}.series_stiffness_Npm = {k!r}: expected a number > 0 or null")
+    try:
+        damper = MaxwellDamper(law, None if k is None else float(k))
+    except ParameterError as exc:
+        raise ParameterError(f"{where}: {exc}") from None
+    if k is None and len(law.slopes_Nspm) > 1:
+        raise ParameterError(
+            f"{where}: a law with {len(law.slopes_Nspm)} slopes needs series_stiffness_Npm "
+            "(a blow-off damper is a Maxwell element)"
+        )
+    return damper
+
+
+def _numbers(value: Any, where: str) -> list[float]:
+    if not isinstance(value, list | tuple) or not value:
+        raise ParameterError(f"{where} = {value!r}: expected a list of numbers")
+    out = []
+    for x in value:
+        if isinstance(x, bool) or not isinstance(x, int | float):
+            raise ParameterError(f"{where} = {value!r}: expected a list of numbers")
+        out.append(float(x))
+    return out
+
+
+def _law_from_config(value: Any, where: str) -> DamperLaw:
+    try:
+        if isinstance(value, Mapping):
+            keys = set(value)
+            if keys == {"c_Nspm"}:
+                (c,) = _numbers([value["c_Nspm"]], f"{where}.c_Nspm")
+                return DamperLaw.linear(c)
+            if keys == {"slopes_Nspm", "breakpoints_mps"} or keys == {"slopes_Nspm"}:
+                slopes = _numbers(value["slopes_Nspm"], f"{where}.slopes_Nspm")
+                breaks = (
+                    _numbers(value["breakpoints_mps"], f"{where}.breakpoints_mps")
+                    if value.get("breakpoints_mps")
+                    else []
+                )
+                if len(breaks) != len(slopes) - 1:
+                    raise ParameterError(
+                        f"{len(slopes)} slopes and {len(breaks)} breakpoints; expected one "
+                        "breakpoint fewer than slopes"
+                    )
+                if any(c <= 0 for c in slopes):
+                    raise ParameterError("every slope must be > 0")
+                rates, forces = [0.0], [0.0]
+                for c, v in zip(slopes, [*breaks, (breaks[-1] if breaks else 0.0) + 1.0], strict=True):
+                    forces.append(forces[-1] + c * (v - rates[-1]))
+                    rates.append(v)
+                law = DamperLaw(tuple(rates), tuple(forces))
+            else:
+                raise ParameterError(
+                    f"keys {', '.join(sorted(keys))}; expected c_Nspm, or slopes_Nspm with "
+                    "breakpoints_mps"
+                )
+        elif isinstance(value, list | tuple):
+            pts = [_numbers(p, where) for p in value]
+            if any(len(p) != 2 for p in pts):
+                raise ParameterError("expected [stroke rate m/s, force N] pairs")
+            law = DamperLaw(tuple(p[0] for p in pts), tuple(p[1] for p in pts))
+        else:
+            raise ParameterError(
+                f"{value!r}: expected {{c_Nspm: …}}, {{slopes_Nspm: […], breakpoints_mps: […]}} "
+                "or a list of [stroke rate m/s, force N] points"
+            )
+    except ParameterError as exc:
+        msg = str(exc)
+        raise ParameterError(msg if msg.startswith(where) else f"{where}: {msg}") from None
+    if len(law.rates_mps) > LAW_POINTS_MAX:
+        raise ParameterError(f"{where}: {len(law.rates_mps)} points; at most {LAW_POINTS_MAX}")
+    return law
+
+
+def law_arrays(
+    dampers: Sequence[MaxwellDamper],
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]]:
+    """The kernels' form of Maxwell elements: series stiffnesses (n,), the laws' rates and forces
+    (n, LAW_POINTS_MAX, padded) and their point counts (n,)."""
+    n = len(dampers)
+    k = np.zeros(n)
+    v = np.zeros((n, LAW_POINTS_MAX))
+    f = np.zeros((n, LAW_POINTS_MAX))
+    npts = np.zeros(n, dtype=np.int64)
+    for i, d in enumerate(dampers):
+        if d.series_stiffness_Npm is None:
+            raise ValueError("law_arrays: only Maxwell elements (with a series stiffness)")
+        k[i] = d.series_stiffness_Npm
+        m = len(d.law.rates_mps)
+        v[i, :m] = d.law.rates_mps
+        f[i, :m] = d.law.forces_N
+        npts[i] = m
+    return k, v, f, npts

@@ -44,6 +44,7 @@ from railquake_cli.model.contact import (
     wheelset_forces_batch,
     wheelset_forces_numpy,
 )
+from railquake_cli.model.damper import force_step
 
 S_MAX_QP, S_STEP_MAX, S_WHEEL_MAX, S_MAX_UNL, S_MAX_H = 0, 1, 2, 3, 4
 S_STEPS, S_NONCONV, S_STOPPED, S_EXCEEDED, S_DIVERGED, S_MAX_ITER, S_SAMPLES = 5, 6, 7, 8, 9, 10, 11
@@ -437,6 +438,49 @@ def _add_bumpstops(Rh, U, Vv, c, nd, n_stop, stop_g, clear, k, td):  # noqa: PLR
                 Rh[i] -= f * stop_g[s, i]
 
 
+@numba.njit(cache=True, inline="always")
+def _add_maxwell(Rh, Vv, A, c, td, ptr, idx, val, k, v, f, n, F, r0):  # noqa: ANN001, ANN202, PLR0913
+    """Add the Maxwell elements' generalised forces −F_e·g_e of car ``c`` at t + θΔt to the
+    Wilson-θ load ``Rh``: F_e(t + θΔt) by the element's trapezoidal step over θΔt from its state
+    F_e(t), with the stroke rate predicted from the step's start, g_e·(U̇ + θΔt·Ü) (explicit,
+    as the bump stops; docs/model-vehicle.md, "Damper elements"). Keeps g_e·U̇(t) in ``r0``."""
+    for e in range(k.shape[0]):
+        rate0 = 0.0
+        rate_th = 0.0
+        for p in range(ptr[e], ptr[e + 1]):
+            i = idx[p]
+            rate0 += val[p] * Vv[c, i]
+            rate_th += val[p] * (Vv[c, i] + td * A[c, i])
+        r0[c, e] = rate0
+        f_th = force_step(F[c, e], rate0, rate_th, td, k[e], v[e], f[e], n[e])
+        for p in range(ptr[e], ptr[e + 1]):
+            Rh[idx[p]] -= f_th * val[p]
+
+
+@numba.njit(cache=True, inline="always")
+def _step_maxwell(Vv, c, dt, ptr, idx, val, k, v, f, n, F, r0):  # noqa: ANN001, ANN202, PLR0913
+    """Advance car ``c``'s Maxwell forces over the step from the stroke rates at its start
+    (``r0``) and at its end (the updated ``Vv``): the trapezoidal step, solved exactly."""
+    for e in range(k.shape[0]):
+        rate1 = 0.0
+        for p in range(ptr[e], ptr[e + 1]):
+            rate1 += val[p] * Vv[c, idx[p]]
+        F[c, e] = force_step(F[c, e], r0[c, e], rate1, dt, k[e], v[e], f[e], n[e])
+
+
+def maxwell_csr(rows: NDArray[np.float64]) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]]:
+    """The stroke rows g_e (n_e × nd) in CSR form (row pointers, column indices, values): a
+    damper couples few DOFs."""
+    ptr = np.zeros(rows.shape[0] + 1, dtype=np.int64)
+    idx, val = [], []
+    for e, g in enumerate(rows):
+        nz = np.flatnonzero(g)
+        idx.extend(nz.tolist())
+        val.extend(g[nz].tolist())
+        ptr[e + 1] = len(idx)
+    return ptr, np.array(idx, dtype=np.int64), np.array(val, dtype=np.float64)
+
+
 # Reassociation lets LLVM vectorise the small dense products; NaN/inf semantics are kept (the
 # divergence check relies on NaN comparisons), so no "fast" flags beyond these two. The numpy
 # error model drops Python's ZeroDivisionError checks, whose exits keep loops from vectorising;
@@ -469,6 +513,13 @@ def run_kernel_numba(
     cp: NDArray[np.float64],
     stop_g: NDArray[np.float64],
     stop_par: NDArray[np.float64],
+    mx_ptr: NDArray[np.int64],
+    mx_idx: NDArray[np.int64],
+    mx_val: NDArray[np.float64],
+    mx_k: NDArray[np.float64],
+    mx_v: NDArray[np.float64],
+    mx_f: NDArray[np.float64],
+    mx_n: NDArray[np.int64],
     # bridge
     n_spans: int,
     bgeo: NDArray[np.float64],
@@ -625,6 +676,12 @@ def run_kernel_numba(
     stop_k = stop_par[1]
     stops_on = n_stop > 0 and stop_clear < math.inf
     td = theta * dt
+    # dampers with series stiffness (Maxwell elements): stroke rows g_e in CSR form (mx_ptr,
+    # mx_idx, mx_val), series stiffness, law; their forces are states, zero at the start (no
+    # static force in a damper), the stroke rates at the step's start kept for its end
+    n_mx = mx_k.shape[0]
+    mx_F = np.zeros((n_cars, max(n_mx, 1)))
+    mx_r0 = np.zeros((n_cars, max(n_mx, 1)))
     # track-surface output: sums and weights of the centred box average of the absolute motion
     # over each sample interval (width sample_every steps, half weights at the ends when it is
     # even; anti-aliasing), accumulated into the whole record's arrays (normalised by the caller)
@@ -774,6 +831,11 @@ def run_kernel_numba(
                     Rh[i] += acc + Mdiag[i] * (a0 * U[c, i] + a2 * Vv[c, i] + 2.0 * A[c, i])
                 if stops_on:
                     _add_bumpstops(Rh, U, Vv, c, nd, n_stop, stop_g, stop_clear, stop_k, td)
+                if n_mx > 0:
+                    _add_maxwell(
+                        Rh, Vv, A, c, td, mx_ptr, mx_idx, mx_val, mx_k, mx_v, mx_f, mx_n,
+                        mx_F, mx_r0,
+                    )  # fmt: skip
                 for i in range(nd):
                     Rh_all[c, i] = Rh[i]
                 for jj in range(nwd):
@@ -1011,6 +1073,8 @@ def run_kernel_numba(
                     Vv[c, i] = Vv[c, i] + a7 * (acc1 + A[c, i])
                     U[c, i] = unew
                     A[c, i] = acc1
+                if n_mx > 0:
+                    _step_maxwell(Vv, c, dt, mx_ptr, mx_idx, mx_val, mx_k, mx_v, mx_f, mx_n, mx_F, mx_r0)
                 for j in range(nwd):
                     Fc_prev[c, j] = Fc[c, j]
                     Fc[c, j] = Fc_new[c, j]
@@ -1148,7 +1212,7 @@ def run_kernel_numba(
 def run_kernel_numpy(
     n_steps, dt, theta, preroll_steps, ramp_steps, sample_every, ag, vg, dg,
     Mdiag, C, Khat_inv, ws_dofs, lat_mass, Fgrav, car_x0, ws_x, speed, U0, V0, body_y_dof, cp,
-    stop_g, stop_par, n_spans, bgeo, omega, zeta, gamma, lat_phi, n_lat_modes, n_lat_local,
+    stop_g, stop_par, mx_ptr, mx_idx, mx_val, mx_k, mx_v, mx_f, mx_n, n_spans, bgeo, omega, zeta, gamma, lat_phi, n_lat_modes, n_lat_local,
     vert_offset, n_vert, vert_scale, tors_offset, n_tors, tors_scale, obs, q_init, qd_init, irr,
     irr_x0, irr_dx,
     limits, min_dur_steps, qp_avg_steps, stop_on_exceed, tol, max_iter, div_lim, Nws, newton,
@@ -1203,6 +1267,11 @@ def run_kernel_numpy(
     even_m = sample_every % 2 == 0
     stop_clear, stop_k = stop_par[0], stop_par[1]
     stops_on = stop_g.shape[0] > 0 and stop_clear < math.inf
+    n_mx = mx_k.shape[0]
+    mx_G = np.zeros((n_mx, nd))  # the stroke rows, dense
+    for e in range(n_mx):
+        mx_G[e, mx_idx[mx_ptr[e] : mx_ptr[e + 1]]] = mx_val[mx_ptr[e] : mx_ptr[e + 1]]
+    mx_F = np.zeros((n_cars, n_mx))
 
     def bridge_loads(Fcn, span, xi, sin_l, sin_v, sin_t, idx_l, idx_v, idx_t):
         F = Fcn.reshape(n_ws, 4)
@@ -1244,6 +1313,15 @@ def run_kernel_numpy(
                 d = (U + theta * dt * Vv) @ stop_g.T
                 f = stop_k * np.maximum(np.abs(d) - stop_clear, 0.0) * np.sign(d)
                 Rh -= f @ stop_g
+            if n_mx > 0:
+                mx_rate0 = Vv @ mx_G.T
+                mx_rate_th = (Vv + theta * dt * A) @ mx_G.T
+                f_th = np.array([
+                    [force_step.py_func(mx_F[c, e], mx_rate0[c, e], mx_rate_th[c, e], theta * dt,
+                                        mx_k[e], mx_v[e], mx_f[e], mx_n[e]) for e in range(n_mx)]
+                    for c in range(n_cars)
+                ]).reshape(n_cars, n_mx)
+                Rh -= f_th @ mx_G
             base = Rh @ Khat_inv.T
             rb = (1.0 - theta) * Fb - gamma * ag_th + a0 * q + a2 * qd + 2.0 * qdd
             rb += two_zw * (a1 * q + 2.0 * qd + a3 * qdd)
@@ -1323,6 +1401,13 @@ def run_kernel_numpy(
             U = U + dt * Vv + a8 * (acc1 + 2.0 * A)
             Vv = Vv + a7 * (acc1 + A)
             A = acc1
+            if n_mx > 0:
+                mx_rate1 = Vv @ mx_G.T
+                mx_F = np.array([
+                    [force_step.py_func(mx_F[c, e], mx_rate0[c, e], mx_rate1[c, e], dt, mx_k[e],
+                                        mx_v[e], mx_f[e], mx_n[e]) for e in range(n_mx)]
+                    for c in range(n_cars)
+                ]).reshape(n_cars, n_mx)
             Fc_prev = Fc
             Fc = Fc_new
             ut = baseb + theta * Fb_new / khat_b

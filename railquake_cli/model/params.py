@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from typing import Any, TypeVar
 
 from railquake_cli.errors import ParameterError
+from railquake_cli.model.damper import MaxwellDamper, damper_from_config
 
 T = TypeVar("T")
 
@@ -50,6 +51,19 @@ def _non_negative(where: str, **values: float) -> None:
     for name, value in values.items():
         if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
             raise ParameterError(f"{where}.{name} = {value!r}: must be a finite number >= 0")
+
+
+DAMPER_FIELDS = ("yaw_damper", "secondary_lateral_damper", "primary_vertical_damper")
+"""TrainParams' damper elements (docs/config.md, ``train``)."""
+
+TRAIN_FIELDS_ADDED = {
+    "yaw_damper": None,
+    "secondary_lateral_damper": None,
+    "primary_vertical_damper": None,
+    "antiroll_bar_Nmprad": 0.0,
+}
+"""Train fields that a study's identity holds only when they differ from these defaults: studies
+written before they existed keep their hash (study/identity.py)."""
 
 
 @dataclass(frozen=True)
@@ -111,6 +125,17 @@ class TrainParams:
     # the integrator's kernels (docs/model-vehicle.md, "Secondary lateral bump stops").
     lateral_bumpstop_clearance_m: float | None = None
     lateral_bumpstop_stiffness_Npm: float = 1.0e6  # per bogie, beyond the clearance (see docs)
+    # Dampers with series stiffness and a force–velocity law (Maxwell elements, model/damper.py;
+    # docs/model-vehicle.md, "Damper elements"), each in parallel with the linear dashpot of the
+    # same attachment (c_yaw_Nspm, csy_Nspm, cpz_Nspm; a preset that models its damper this way
+    # sets that dashpot to its remaining linear part). None = none: the default, the model
+    # without the element bit for bit.
+    yaw_damper: MaxwellDamper | None = None  # per damper, one per bogie side (as c_yaw_Nspm)
+    secondary_lateral_damper: MaxwellDamper | None = None  # per bogie side (as csy_Nspm)
+    primary_vertical_damper: MaxwellDamper | None = None  # per axle box (as cpz_Nspm)
+    # Anti-roll bar: a roll stiffness between each bogie frame and the car body [N·m/rad per
+    # bogie]; 0 = none (the reference study has none)
+    antiroll_bar_Nmprad: float = 0.0
 
     def validate(self) -> None:
         if not isinstance(self.cars, int) or not 1 <= self.cars <= 16:
@@ -130,6 +155,11 @@ class TrainParams:
             f.name: getattr(self, f.name) for f in dataclasses.fields(self) if "Nspm" in f.name
         }
         _non_negative("train", **damping)
+        _non_negative("train", antiroll_bar_Nmprad=self.antiroll_bar_Nmprad)
+        for name in DAMPER_FIELDS:
+            value = getattr(self, name)
+            if value is not None and not isinstance(value, MaxwellDamper):
+                raise ParameterError(f"train.{name} = {value!r}: expected a damper or none")
         _positive("train", lateral_bumpstop_stiffness_Npm=self.lateral_bumpstop_stiffness_Npm)
         gap = self.lateral_bumpstop_clearance_m
         if gap is not None:
@@ -141,7 +171,15 @@ class TrainParams:
             )
 
     def with_overrides(self, values: Mapping[str, Any]) -> TrainParams:
+        values = {
+            k: damper_from_config(v, f"train.{k}") if k in DAMPER_FIELDS else v
+            for k, v in values.items()
+        }
         return _overrides(self, values, "train")
+
+    def dampers(self) -> dict[str, MaxwellDamper]:
+        """The Maxwell elements the car has (``DAMPER_FIELDS`` that are set), by field name."""
+        return {n: d for n in DAMPER_FIELDS if (d := getattr(self, n)) is not None}
 
     @property
     def static_wheel_load_N(self) -> float:

@@ -169,6 +169,16 @@ def _bumpstop_arguments(car, train) -> tuple[NDArray[np.float64], NDArray[np.flo
     return secondary_lateral_vectors(car), par
 
 
+def _maxwell_arguments(car) -> tuple[NDArray[Any], ...]:
+    """The kernel's Maxwell-element arguments (``integrator.maxwell_csr`` of the stroke rows,
+    then ``damper.law_arrays``); empty arrays when the car has none."""
+    from railquake_cli.model.damper import law_arrays
+
+    nd = car.n_dof
+    rows = np.array([el.g for el in car.maxwell]).reshape(len(car.maxwell), nd)
+    return (*integrator.maxwell_csr(rows), *law_arrays([el.damper for el in car.maxwell]))
+
+
 def _check_positive(name: str, value: float) -> None:
     if not (isinstance(value, (int, float, np.floating)) and math.isfinite(value) and value > 0):
         raise ParameterError(f"{name} = {value!r}: must be a finite number > 0")
@@ -303,6 +313,7 @@ class PreparedCase:
         self._Fgrav = np.ascontiguousarray(car.gravity_N, dtype=np.float64)
         self._body_y = list(car.dof_names).index("body.y")
         self._stop_g, self._stop_par = _bumpstop_arguments(car, train)
+        self._maxwell = _maxwell_arguments(car)
         cp = contact_vector(train, params.contact, kc)
         self._cp = cp
         self._nws = integrator.contact_newton_matrix(
@@ -501,7 +512,7 @@ class PreparedCase:
             self.sample_every, ag, vg, dg,
             self._Mdiag, self._C, self._khat_inv, self._ws_dofs, self._lat_mass, self._Fgrav,
             self._car_x0, self._ws_x, self.speed_mps, U0, V0, self._body_y, self._cp,
-            self._stop_g, self._stop_par,
+            self._stop_g, self._stop_par, *self._maxwell,
             b.n_spans, self._bgeo, b.omega_rps, b.zeta, b.gamma, self._lat_phi,
             b.n_lat_modes, b.n_lat_local, b.vert_offset, b.n_vert, b.vert_scale, b.tors_offset,
             b.n_tors, b.tors_scale, self._obs, np.ascontiguousarray(hand[0]),

@@ -134,24 +134,30 @@ def state_matrix(
         M q̈ + (C − Σ c_e g_e g_eᵀ + C_wr) q̇ + (K + K_wr) q + Σ g_e F_e = 0
         Ḟ_e = k_s (g_eᵀ q̇ − F_e / c_e)
 
-    (g_e the element's elongation row, ``Assembly.element_vector``). Without it (or with an empty
-    mapping) the matrix is the dashpot model's, unchanged."""
+    (g_e the element's elongation row, ``Assembly.element_vector``). The car's own damper
+    elements (``CarModel.maxwell``) enter the same way, each linearised at its law's first slope
+    (below its blow-off). Without either the matrix is the dashpot model's, unchanged."""
     Kw, Cw = wheel_rail_matrices(lin, speed_kmh / 3.6)
     M = lin.car.M
     Minv = np.diag(1.0 / np.diag(M))
     n = M.shape[0]
-    if not series_stiffness:
+    # the car's own damper elements (train.yaw_damper and the like: not in C), each linearised
+    # at its law's first slope, then the dashpots that ``series_stiffness`` turns into ones
+    own = [(el.g, el.damper.law.slopes_Nspm[0], el.damper.series_stiffness_Npm) for el in lin.car.maxwell]
+    if not series_stiffness and not own:
         A = np.zeros((2 * n, 2 * n))
         A[:n, n:] = np.eye(n)
         A[n:, :n] = -Minv @ (lin.car.K + Kw)
         A[n:, n:] = -Minv @ (lin.car.C + Cw)
         return A
-    els = maxwell_elements(lin.car, series_stiffness)
-    m = len(els)
+    extra = maxwell_elements(lin.car, series_stiffness) if series_stiffness else []
     C = lin.car.C.copy()
-    G = np.zeros((n, m))
-    for e, (g, c_e, _k) in enumerate(els):
+    for g, c_e, _k in extra:
         C -= c_e * np.outer(g, g)
+    els = own + extra
+    m = len(els)
+    G = np.zeros((n, m))
+    for e, (g, _c, _k) in enumerate(els):
         G[:, e] = g
     k = np.array([x[2] for x in els])
     c = np.array([x[1] for x in els])

@@ -40,6 +40,7 @@ from numpy.typing import NDArray
 from railquake_cli import G_MPS2
 from railquake_cli.errors import ParameterError, RunFailure
 from railquake_cli.model.params import ContactParams, TrainParams
+from railquake_cli.model.damper import MaxwellDamper
 
 RIGID_BODY_DOFS = ("y", "z", "phi", "psi", "theta")
 """DOF names a body may have, in the order they are numbered within a body."""
@@ -309,6 +310,54 @@ def gravity_stiffness(
 
 
 @dataclass(frozen=True)
+class MaxwellElement:
+    """One damper with series stiffness on the car (``train.yaw_damper`` and the like): its name
+    (the dashpot's element name with ``.maxwell``), its stroke row g (elongation δ = g·q, as
+    ``Assembly.element_vector``) and its law. It is not in C or K: the integrator carries its
+    force as a state (docs/model-vehicle.md, "Damper elements")."""
+
+    name: str
+    g: NDArray[np.float64] = field(repr=False)
+    damper: MaxwellDamper
+
+
+MAXWELL_ATTACHMENTS = {
+    "yaw_damper": lambda n: n.startswith("antiyaw."),
+    "secondary_lateral_damper": lambda n: n.startswith("secondary.") and n.endswith(".y"),
+    "primary_vertical_damper": lambda n: n.startswith("primary.") and n.endswith(".z"),
+}
+"""Which linear elements' attachments each damper field uses (one element per match)."""
+
+
+def maxwell_elements(car_assembly: Assembly, train: TrainParams) -> tuple[MaxwellElement, ...]:
+    """The car's Maxwell elements (the train's dampers with a series stiffness), in the order of
+    the train's damper fields, then of the assembly's elements."""
+    out = []
+    for field_name, damper in train.dampers().items():
+        if damper.series_stiffness_Npm is None:
+            continue
+        match = MAXWELL_ATTACHMENTS[field_name]
+        for e in car_assembly.elements:
+            if match(e.name):
+                g = np.ascontiguousarray(car_assembly.element_vector(e))
+                out.append(MaxwellElement(f"{e.name}.maxwell", g, damper))
+    return tuple(out)
+
+
+def antiroll_stiffness(asm: Assembly, k_Nmprad: float) -> NDArray[np.float64]:
+    """The anti-roll bars' stiffness matrix: a roll spring k between each bogie frame and the
+    car body, K = k·Σ_b (e_φ,body − e_φ,bogie b)(…)ᵀ [N·m/rad]."""
+    n = len(asm.dof_names)
+    K = np.zeros((n, n))
+    for b in (0, 1):
+        g = np.zeros(n)
+        g[asm.dof("body", "phi")] = 1.0
+        g[asm.dof(f"bogie{b}", "phi")] = -1.0
+        K += k_Nmprad * np.outer(g, g)
+    return K
+
+
+@dataclass(frozen=True)
 class CarModel:
     """One CRH2 car (31 DOF), matrices in the DOF order of the module docstring.
 
@@ -349,6 +398,7 @@ class CarModel:
     wheelset_height_m: float
     assembly: Assembly = field(repr=False)
     K_gravity: NDArray[np.float64] | None = field(default=None, repr=False)
+    maxwell: tuple[MaxwellElement, ...] = ()
 
     @property
     def n_dof(self) -> int:
@@ -466,17 +516,32 @@ def build_car(train: TrainParams) -> CarModel:
     ``train.gravity_stiffness`` its K includes :func:`gravity_stiffness` of the static preloads
     (wheelsets on rigid rails)."""
     train.validate()
-    asm = assemble(car_bodies(train), car_elements(train))
+    elements = car_elements(train)
+    # a damper without series stiffness (a linear law) is a dashpot in parallel with its
+    # attachment's own: added to that element's damping, so that a linear element given as a
+    # damper assembles C as the same coefficient given as c_yaw_Nspm (&c.) does, bit for bit
+    for field_name, damper in train.dampers().items():
+        if damper.series_stiffness_Npm is None:
+            match = MAXWELL_ATTACHMENTS[field_name]
+            c = damper.law.slopes_Nspm[0]
+            elements = [
+                dataclasses.replace(e, damping_Nspm=e.damping_Nspm + c) if match(e.name) else e
+                for e in elements
+            ]
+    asm = assemble(car_bodies(train), elements)
     if asm.M.shape != (N_CAR_DOF, N_CAR_DOF):  # pragma: no cover - guards the layout
         raise RuntimeError(f"car has {asm.M.shape[0]} DOF, expected {N_CAR_DOF}")
     ws = np.array([[asm.dof(f"ws{w}", d) for d in WHEELSET_DOFS] for w in range(4)], dtype=np.int64)
     Kg = np.zeros_like(asm.K)
     if train.gravity_stiffness:
         Kg = gravity_stiffness(asm, static_preloads(asm, [f"ws{w}" for w in range(4)]))
+    K = asm.K + Kg
+    if train.antiroll_bar_Nmprad > 0:
+        K = K + antiroll_stiffness(asm, train.antiroll_bar_Nmprad)
     return CarModel(
         M=asm.M,
         C=asm.C,
-        K=asm.K + Kg,
+        K=K,
         dof_names=asm.dof_names,
         wheelset_dofs=ws,
         wheelset_x_m=_wheelset_x(train),
@@ -487,6 +552,7 @@ def build_car(train: TrainParams) -> CarModel:
         wheelset_height_m=asm.body("ws0").height_m,
         assembly=asm,
         K_gravity=Kg,
+        maxwell=maxwell_elements(asm, train),
     )
 
 

@@ -52,6 +52,14 @@ def canonical_json(
     solver = doc["model"].get("solver", {})
     if solver.get("iteration") == "fixed_point":
         del solver["iteration"]
+    # the train's damper elements and anti-roll bar only when set: a study without them hashes
+    # as one written before they existed
+    from railquake_cli.model.params import TRAIN_FIELDS_ADDED
+
+    train = doc["model"].get("train", {})
+    for key, default in TRAIN_FIELDS_ADDED.items():
+        if key in train and train[key] == default:
+            del train[key]
     return json.dumps(plain_json(doc), sort_keys=True, separators=(",", ":"), allow_nan=True)
 
 

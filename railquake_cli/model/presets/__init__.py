@@ -164,19 +164,29 @@ class TrainPreset:
             "notes": self.notes,
             "base": self.base,
             "modes": self.modes(),
-            "dampers": {name: damper_document(d) for name, d in self.dampers().items()},
+            "dampers": self.dampers(),
         }
 
-    def dampers(self) -> dict[str, MaxwellDamper]:
-        """The car's dampers as elements (model/damper.py): the anti-yaw, secondary lateral and
-        primary vertical dampers, each per the preset's coefficient; all are linear dashpots
-        without series stiffness in the model as it stands."""
+    def dampers(self) -> dict[str, dict[str, Any]]:
+        """The car's dampers as ``rq train show --json`` lists them (CLI.md): the anti-yaw,
+        secondary lateral and primary vertical damper, each its element (model/damper.py) with
+        its series stiffness and law where the preset gives one (``yaw_damper`` and the like),
+        with the linear dashpot in parallel as ``parallel_dashpot_Nspm``; else the linear
+        dashpot of the preset's coefficient (no series stiffness, a two-point law)."""
         t = self.train()
-        return {
-            "yaw": MaxwellDamper(DamperLaw.linear(t.c_yaw_Nspm)),
-            "secondary_lateral": MaxwellDamper(DamperLaw.linear(t.csy_Nspm)),
-            "primary_vertical": MaxwellDamper(DamperLaw.linear(t.cpz_Nspm)),
-        }
+        out: dict[str, dict[str, Any]] = {}
+        for key, element, coefficient in (
+            ("yaw", "yaw_damper", "c_yaw_Nspm"),
+            ("secondary_lateral", "secondary_lateral_damper", "csy_Nspm"),
+            ("primary_vertical", "primary_vertical_damper", "cpz_Nspm"),
+        ):
+            damper = getattr(t, element)
+            c = getattr(t, coefficient)
+            if damper is None:
+                out[key] = damper_document(MaxwellDamper(DamperLaw.linear(c)))
+            else:
+                out[key] = {**damper_document(damper), "parallel_dashpot_Nspm": c}
+        return out
 
 
 def preset_names() -> list[str]:

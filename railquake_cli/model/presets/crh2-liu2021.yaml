@@ -63,6 +63,10 @@ train:
   gravity_stiffness: {value: true, unit: "-", source: "model option, DESIGN.md 2.1: gravity acts on displaced bodies (docs/model.md, Gravity stiffness)"}
   lateral_bumpstop_clearance_m: {value: null, unit: m, assumed: "no bump stop: the reference study has none and no CRH2 clearance was found (docs/model-vehicle.md, Secondary lateral bump stops)"}
   lateral_bumpstop_stiffness_Npm: {value: 1.0e+6, unit: N/m per bogie, assumed: "unsourced placeholder, used only when a clearance is given"}
+  yaw_damper: {value: null, unit: "-", assumed: "no damper element: the linear dashpot c_yaw_Nspm alone (the paper gives no yaw damper)"}
+  secondary_lateral_damper: {value: null, unit: "-", assumed: "no damper element: the paper's linear csy_Nspm alone"}
+  primary_vertical_damper: {value: null, unit: "-", assumed: "no damper element: the paper's linear cpz_Nspm alone"}
+  antiroll_bar_Nmprad: {value: 0.0, unit: N·m/rad per bogie, assumed: "none: the paper gives no anti-roll bar"}
 contact:
   half_contact_distance_m: {value: 0.7465, unit: m, assumed: "half the distance between the nominal contact points of a standard-gauge (1435 mm) wheelset, 1493 mm (DESIGN.md 2.1)"}
   conicity: {value: 0.05, unit: "-", assumed: "ideal 1:20 cone (DESIGN.md 2.1); the CRH2's LMA wheel on CHN60 rail is about 0.04 new (Zhang et al. 2025, J. Mech. Eng. 61(24):180, doi:10.3901/JME.2025.24.180, for LMA04N on 60N, designed to reproduce LMA-60; Lin et al. 2014, doi:10.4203/ccp.104.272, LMA for CRH2); no worn value found"}

@@ -33,9 +33,28 @@ def _median_time(fn: Callable[[], Any], repeats: int, warmup: int = 1) -> tuple[
     return statistics.median(times), times
 
 
-def standard_case(kernel: str = "numba", cars: int = 8, window_duration_s: float = 20.0):
+MAXWELL_VARIANT_PRESET = "crh380a-sditt"
+"""The preset whose damper elements the standard run's Maxwell variant takes over."""
+
+
+def maxwell_variant_train(train: Any) -> Any:
+    """``train`` with the damper elements of :data:`MAXWELL_VARIANT_PRESET` (its yaw, secondary
+    lateral and primary vertical dampers as Maxwell elements, with their parallel dashpots
+    ``c_yaw_Nspm``, ``csy_Nspm``, ``cpz_Nspm``): the standard run's car with 16 Maxwell states."""
+    from railquake_cli.model.params import DAMPER_FIELDS
+    from railquake_cli.model.presets import load_preset
+
+    src = load_preset(MAXWELL_VARIANT_PRESET).train()
+    keys = (*DAMPER_FIELDS, "c_yaw_Nspm", "csy_Nspm", "cpz_Nspm")
+    return train.with_overrides({k: getattr(src, k) for k in keys})
+
+
+def standard_case(
+    kernel: str = "numba", cars: int = 8, window_duration_s: float = 20.0, maxwell: bool = False
+):
     """The standard run of issue 3: 8-car CRH2, 300 km/h, T1 = 0.7 s, RSN953_a, PGA 0.2 g,
-    20 s window starting at the record's Arias 5 % time (clipped to the record), default dt."""
+    20 s window starting at the record's Arias 5 % time (clipped to the record), default dt.
+    ``maxwell``: the car's dampers those of :func:`maxwell_variant_train`."""
     from railquake_cli.measures import significant_duration
     from railquake_cli.model.params import ModelParams, SolverParams, TrainParams
     from railquake_cli.model.run import prepare_case
@@ -47,7 +66,10 @@ def standard_case(kernel: str = "numba", cars: int = 8, window_duration_s: float
     duration = (acc.size - 1) * dt
     t0 = significant_duration(acc, dt).t_start_s
     t0 = max(0.0, min(t0, duration - window_duration_s))
-    params = ModelParams(train=TrainParams(cars=cars), solver=SolverParams(kernel=kernel))
+    train = TrainParams(cars=cars)
+    if maxwell:
+        train = maxwell_variant_train(train)
+    params = ModelParams(train=train, solver=SolverParams(kernel=kernel))
     return prepare_case(params, acc, dt, 300.0, 0.7, (t0, t0 + window_duration_s))
 
 
@@ -62,12 +84,15 @@ def bench_standard_run(repeats: int = 5, twin_repeats: int = 1) -> dict[str, Any
     base = standard_case("numba")
     sol = dataclasses.replace(base.params.solver, iteration="fixed_point")
     base.params = dataclasses.replace(base.params, solver=sol)
-    for c in (case, base):
+    # the Maxwell variant: the same run with the damper elements of crh380a-sditt
+    mx = standard_case("numba", maxwell=True)
+    for c in (case, base, mx):
         c.run(0.2, stop_on_exceed=False)  # warm-up
     all_numba: list[float] = []
     all_base: list[float] = []
+    all_mx: list[float] = []
     for _ in range(repeats):
-        for c, times in ((case, all_numba), (base, all_base)):
+        for c, times in ((case, all_numba), (base, all_base), (mx, all_mx)):
             t = time.perf_counter()
             c.run(0.2, stop_on_exceed=False)
             times.append(time.perf_counter() - t)
@@ -77,6 +102,8 @@ def bench_standard_run(repeats: int = 5, twin_repeats: int = 1) -> dict[str, Any
     t_numpy, all_numpy = _median_time(lambda: twin.run(0.2, stop_on_exceed=False), twin_repeats, 0)
     result = case.run(0.2, stop_on_exceed=False)
     result_base = base.run(0.2, stop_on_exceed=False)
+    result_mx = mx.run(0.2, stop_on_exceed=False)
+    t_mx = statistics.median(all_mx)
     return {
         "standard_run_s": t_numba,
         "numpy_twin_s": t_numpy,
@@ -94,6 +121,12 @@ def bench_standard_run(repeats: int = 5, twin_repeats: int = 1) -> dict[str, Any
         "cars": case.params.train.cars,
         "us_per_step": 1e6 * t_numba / max(result.steps, 1),
         "max_qp": result.max_qp,
+        "maxwell_run_s": t_mx,
+        "maxwell_run_all_s": all_mx,
+        "maxwell_ratio": t_mx / t_numba,
+        "maxwell_max_qp": result_mx.max_qp,
+        "maxwell_iterations_per_step": result_mx.iterations / max(result_mx.steps, 1),
+        "maxwell_elements": len(mx.car.maxwell),
     }
 
 

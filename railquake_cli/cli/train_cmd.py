@@ -97,6 +97,16 @@ def _value(v: Any) -> str:
         return "true" if v else "false"
     if isinstance(v, float):
         return f"{v:.6g}"
+    if isinstance(v, dict) and "law" in v:  # a damper element (docs/config.md)
+        from railquake_cli.model.damper import damper_from_config
+
+        d = damper_from_config(v, "damper")
+        slopes, rates = d.law.slopes_Nspm, d.law.rates_mps[1:-1]
+        law = f"{slopes[0]:.6g} N·s/m"
+        for c, r in zip(slopes[1:], rates, strict=False):
+            law += f" to {r:.6g} m/s, then {c:.6g}"
+        k = d.series_stiffness_Npm
+        return law if k is None else f"{k:.6g} N/m in series with {law}"
     return str(v)
 
 

@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# The reference grid's 350 and 400 km/h columns with the sourced yaw damper
+# (configs/reproduce-reference-train.yaml), in period slices: each slice is run (or resumed)
+# into out/reference-train/T<period>.h5 and, when complete, exported to
+# docs/reproduction/reference-train/T<period>/ (rq export --csv); after the first slice, the
+# lower-speed check (configs/reproduce-reference-train-low.yaml, T1 = 0.9 s at 250 and 300 km/h,
+# exported to docs/reproduction/reference-train/low-T0.9/). Options as scripts/reproduce.sh:
+# JOBS, PERIODS, MAX_TIME.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+RQ=.venv/bin/rq
+PY=.venv/bin/python
+OUT=out/reference-train
+DOCS=docs/reproduction/reference-train
+JOBS=${JOBS:-2}
+PERIODS=${PERIODS:-"0.3 0.9 1.5 0.1 1.9 0.5 1.3 0.7 1.1 1.7"}
+mkdir -p "$OUT" "$DOCS"
+run_export() {
+  local name=$1 cfg=$2 dest=$3 rc=0 pending
+  if [ -f "$dest/cases.csv" ]; then echo "$name: already exported" >&2; return 0; fi
+  "$RQ" run "$cfg" -o "$OUT/$name.h5" -j "$JOBS" -q --log "$OUT/$name.log" \
+    ${MAX_TIME:+--max-time "$MAX_TIME"} || rc=$?
+  if [ "$rc" -ne 0 ] && [ "$rc" -ne 1 ]; then exit "$rc"; fi
+  pending=$("$RQ" status "$OUT/$name.h5" --json | "$PY" -c 'import json,sys; print(json.load(sys.stdin)["cases_pending"])')
+  if [ "$pending" != "0" ]; then echo "$name: $pending cases pending; run again" >&2; exit 0; fi
+  mkdir -p "$dest"
+  "$RQ" export "$OUT/$name.h5" --csv "$dest" --force
+}
+first=1
+for T in $PERIODS; do
+  name=T$(printf '%.1f' "$T")
+  "$PY" -m research.reproduction slice configs/reproduce-reference-train.yaml "$T" > "$OUT/$name.yaml"
+  run_export "$name" "$OUT/$name.yaml" "$DOCS/$name"
+  if [ -n "$first" ]; then
+    run_export low configs/reproduce-reference-train-low.yaml "$DOCS/low-T0.9"
+    first=
+  fi
+done

@@ -53,7 +53,10 @@ S_EXC_KIND, S_EXC_STEP, S_EXC_WHEEL, S_EXC_LIFTED, S_EXC_FLANGE = 12, 13, 14, 15
 whether that wheel had lifted / its wheelset was in flange contact (1.0 or 0.0)."""
 S_ITER_SUM = 17
 """Force iterations summed over the run's steps (the mean per step is this / steps)."""
-N_STATS = 18
+S_SAFE_STOP = 18
+"""1.0 when the safe-run stop ended the coupled run early (``safe_stop``: the run was still
+safe, past the stop's earliest step, and quiet; docs/config.md, ``search.safe_run_stop``)."""
+N_STATS = 19
 
 
 @numba.njit(cache=True)
@@ -571,6 +574,9 @@ def run_kernel_numba(
     geo_span: NDArray[np.int64],
     geo_f: NDArray[np.float64],
     geo_fill: NDArray[np.int64],
+    # the safe-run stop: [earliest step, margin (fraction of each limit), quiet steps]; an
+    # earliest step beyond n_steps: none
+    safe_stop: NDArray[np.float64],
 ) -> NDArray[np.float64]:
     """One run; see the module docstring. Arrays are filled in place; returns the stats."""
     wc = wilson_constants(dt, theta)
@@ -705,6 +711,10 @@ def run_kernel_numba(
     s_lo_prev = -1
     s_hi_prev = -1
     n_ar = 0
+    stop_from = safe_stop[0]
+    stop_margin = safe_stop[1]
+    stop_quiet = safe_stop[2]
+    last_hot = 0
 
     for step in range(-1, n_steps):
         s1 = step + 1  # time index of the state being solved for
@@ -1155,6 +1165,18 @@ def run_kernel_numba(
                 exceed_run += 1
             else:
                 exceed_run = 0
+            if stop_from <= n_steps:
+                # the safe-run stop watches how near the criterion came: the largest ratio of
+                # Q/P, ΔP/P0 and |H| to their limits at this step
+                hot = False
+                for wi in range(2 * n_ws):
+                    if qp_now[wi] >= stop_margin * qp_lim or unl_now[wi] >= stop_margin * unl_lim:
+                        hot = True
+                for g in range(n_ws):
+                    if abs(Hw[g]) >= stop_margin * H_lim:
+                        hot = True
+                if hot:
+                    last_hot = s1
             if exceed_now and exceed_run >= min_dur_steps:
                 if stats[8] == 0.0:
                     kind = 3
@@ -1201,6 +1223,9 @@ def run_kernel_numba(
             if stats[8] > 0 and stop_on_exceed:
                 stats[7] = 1.0
                 break
+            if stats[8] == 0.0 and s1 >= stop_from and s1 - last_hot >= stop_quiet:
+                stats[S_SAFE_STOP] = 1.0
+                break
     for k in range(nm):
         state_end[0, k] = q[k]
         state_end[1, k] = qd[k]
@@ -1218,6 +1243,7 @@ def run_kernel_numpy(
     limits, min_dur_steps, qp_avg_steps, stop_on_exceed, tol, max_iter, div_lim, Nws, newton,
     track_offset, track_from, track_acc, track_vel, track_disp, track_w, state_end,
     n_hist, hist_on, hist_Q, hist_P, hist_dy, hist_body, hist_stop, geo_span, geo_f, geo_fill,
+    safe_stop,
 ):  # fmt: skip
     """Pure-numpy twin of :func:`run_kernel_numba` (same arguments, same results; the geometry
     table, a cache of the numba kernel, is not used): vectorised
@@ -1257,6 +1283,7 @@ def run_kernel_numpy(
     n_in_avg = 0
     pos_avg = 0
     n_sample = 0
+    last_hot = 0
     x_rel = (car_x0[:, None] + ws_x[None, :]).ravel()
     modes_v = np.arange(n_vert)
     modes_t = np.arange(n_tors)
@@ -1475,6 +1502,17 @@ def run_kernel_numpy(
             if stats[S_EXCEEDED] > 0 and stop_on_exceed:
                 stats[S_STOPPED] = 1.0
                 break
+            if safe_stop[0] <= n_steps:
+                hot = (
+                    np.any(qp >= safe_stop[1] * qp_lim)
+                    or np.any(unl >= safe_stop[1] * unl_lim)
+                    or np.any(np.abs(Hw) >= safe_stop[1] * H_lim)
+                )
+                if hot:
+                    last_hot = s1
+                if stats[S_EXCEEDED] == 0.0 and s1 >= safe_stop[0] and s1 - last_hot >= safe_stop[2]:
+                    stats[S_SAFE_STOP] = 1.0
+                    break
     state_end[0], state_end[1], state_end[2] = q, qd, qdd
     stats[S_SAMPLES] = n_sample
     return stats

@@ -45,6 +45,7 @@ from railquake_cli.model import integrator
 from railquake_cli.model.bridge import BridgeModel, build_bridge, spans_needed
 from railquake_cli.model.contact import contact_vector
 from railquake_cli.model.params import ModelParams
+from railquake_cli.model.safe_stop import SafeRunStop, earliest_stop_s
 from railquake_cli.model.track_record import (
     TrackRecord,
     box_average,
@@ -88,6 +89,9 @@ class RunResult:
     track_sums: NDArray[np.float64] | None = field(default=None, repr=False)
     bridge_state_end: NDArray[np.float64] | None = field(default=None, repr=False)
     completed: bool = True
+    safe_stopped: bool = False
+    """The safe-run stop ended the coupled run (still safe) before the window's end; the track
+    record goes on with the bridge alone from there (model/safe_stop.py)."""
     exceedance: dict[str, Any] | None = None
     """The first exceedance of the criterion (None when safe): ``mode`` (``wheel_lift``,
     ``flange_climb``, ``lateral_force`` for Q/P — the wheel had lifted / its wheelset was in
@@ -199,6 +203,7 @@ class PreparedCase:
         tail_s: float = DEFAULT_TAIL_S,
         entry_offset_m: float = 0.0,
         geometry_table_max_bytes: int | None = None,
+        safe_stop: SafeRunStop | None = None,
     ) -> None:
         params.validate()
         if not (math.isfinite(entry_offset_m) and entry_offset_m >= 0):
@@ -368,6 +373,23 @@ class PreparedCase:
             )
         elif cr.evaluation == "moving_average" and eval_s is not None:
             self._qp_avg_steps = max(1, int(round(eval_s / self.dt_s)))
+        # the safe-run stop (model/safe_stop.py): [earliest step, margin, quiet steps]; off: an
+        # earliest step the run never reaches
+        self.safe_stop = safe_stop
+        self._safe_stop = np.array([self.n_steps + 1.0, 0.5, 0.0])
+        self.earliest_stop_s = math.inf
+        if safe_stop is not None:
+            t_stop = earliest_stop_s(safe_stop, acc, record_dt_s, self.period_s, p_b.damping_ratio)
+            self.earliest_stop_s = t_stop
+            if math.isfinite(t_stop):
+                s_from = self.preroll_steps + int(math.ceil((t_stop - t0) / self.dt_s - 1e-9))
+                self._safe_stop = np.array(
+                    [
+                        float(max(s_from, self.preroll_steps)),
+                        safe_stop.margin,
+                        float(int(math.ceil(safe_stop.quiet_s / self.dt_s - 1e-9))),
+                    ]
+                )
 
     def ground_accel_mps2(self, pga_g: float) -> NDArray[np.float64]:
         """The ground acceleration at every integration step of the coupled run for this PGA
@@ -445,9 +467,11 @@ class PreparedCase:
             )
         sums = run.track_sums.copy()
         state = run.bridge_state_end.copy()
-        if self._n_hi > self._n_e:
+        n_end = self._n_c + run.steps  # the coupled run's last step (the window's end unless the
+        # safe-run stop ended it earlier)
+        if self._n_hi > n_end:
             self._bridge_alone(
-                self._n_e - self._n_lo,
+                n_end - self._n_lo,
                 self._n_hi - self._n_lo,
                 self._obs_modes,
                 state,
@@ -522,6 +546,7 @@ class PreparedCase:
             sol.max_iterations, sol.divergence_m, self._nws, sol.iteration == "newton",
             self._n_c - self._n_lo, track_from, sums[0], sums[1], sums[2], sums[3], state_end,
             ns, bool(histories), hq, hp, hdy, hbody, hstop, *self._geometry_table(),
+            self._safe_stop,
         )  # fmt: skip
         wall = time.perf_counter() - t_start
         hist = (hq, hp, hdy, hbody, hstop) if histories else None
@@ -584,9 +609,10 @@ class PreparedCase:
                 pga_g=float(pga_g),
             )
         n_done = int(stats[integrator.S_SAMPLES])
-        completed = int(stats[integrator.S_STEPS]) == self.n_steps and not (
-            stats[integrator.S_STOPPED] > 0
-        )
+        safe_stopped = stats[integrator.S_SAFE_STOP] > 0
+        completed = (
+            int(stats[integrator.S_STEPS]) == self.n_steps and not stats[integrator.S_STOPPED] > 0
+        ) or bool(safe_stopped)
         # the window's track acceleration (t0 .. t0 + (n_done − 1)·track_dt)
         k0 = (self._n_c - self._n_lo + self.preroll_steps) // self.sample_every
         w_win = sums[3, k0 : k0 + n_done]
@@ -650,6 +676,7 @@ class PreparedCase:
             track_sums=sums,
             bridge_state_end=state_end,
             completed=completed,
+            safe_stopped=bool(safe_stopped),
             exceedance=exceedance,
         )
 
@@ -664,12 +691,13 @@ def prepare_case(
     tail_s: float = DEFAULT_TAIL_S,
     entry_offset_m: float = 0.0,
     geometry_table_max_bytes: int | None = None,
+    safe_stop: SafeRunStop | None = None,
 ) -> PreparedCase:
     """Set up one case (record, speed, T1, window, tail); see :class:`PreparedCase`.
     ``entry_offset_m`` moves the train's starting position forward along the bridge [m] (the
     entry phase of a realization); ``geometry_table_max_bytes`` caps the case's geometry table
     (``integrator.geometry_table``; None: ``integrator.GEOMETRY_CACHE_MAX_BYTES``, 0: no table),
-    which changes no result."""
+    which changes no result; ``safe_stop``: the safe-run stop (None: off)."""
     return PreparedCase(
         params,
         record_accel_g,
@@ -680,6 +708,7 @@ def prepare_case(
         tail_s,
         entry_offset_m,
         geometry_table_max_bytes,
+        safe_stop,
     )
 
 

@@ -62,6 +62,8 @@ class CaseTask:
     geometry_table_max_bytes: int | None = None
     """The largest geometry table the case keeps [bytes] (``execution.geometry_table_max_mib``;
     None: the model's default). Changes no result, only memory and speed."""
+    safe_stop: Any = None
+    """The safe-run stop (``model.safe_stop.SafeRunStop``; ``search.safe_run_stop``), None: off."""
 
     @property
     def label(self) -> str:
@@ -83,6 +85,7 @@ class CaseTask:
             self.tail_s,
             entry_offset_m=offset,
             geometry_table_max_bytes=self.geometry_table_max_bytes,
+            safe_stop=self.safe_stop,
         )
 
 

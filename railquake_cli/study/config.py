@@ -138,6 +138,21 @@ def _default_vary() -> list[Literal["irregularity", "entry_phase"]]:
     return ["irregularity"]
 
 
+class SafeRunStopConfig(_Strict):
+    """``search.safe_run_stop``: when a run that is still safe may end its coupled part
+    (model/safe_stop.py; docs/config.md)."""
+
+    husid: float = Field(default=0.99, gt=0, le=1)
+    bridge_decay_times: float = Field(default=1.0, ge=0, le=20)
+    quiet_s: float = Field(default=2.0, ge=0, le=60)
+    margin: float = Field(default=0.5, gt=0, lt=1)
+
+    def rule(self) -> Any:
+        from railquake_cli.model.safe_stop import SafeRunStop
+
+        return SafeRunStop(self.husid, self.bridge_decay_times, self.quiet_s, self.margin)
+
+
 class SearchConfig(_Strict):
     """The per-case limit search on the record's PGA."""
 
@@ -155,6 +170,18 @@ class SearchConfig(_Strict):
         default_factory=_default_vary, min_length=1
     )
     realization_quantile: float = Field(default=0.5, ge=0, le=1)
+    safe_run_stop: SafeRunStopConfig | None = None
+
+    @field_validator("safe_run_stop", mode="before")
+    @classmethod
+    def _safe_run_stop_switch(cls, v: Any) -> Any:
+        # YAML reads off/on as false/true: off (false, "off", null) is none, on (true) the
+        # defaults, a mapping its own values
+        if v is False or v is None or (isinstance(v, str) and v.lower() in ("off", "none")):
+            return None
+        if v is True or (isinstance(v, str) and v.lower() == "on"):
+            return {}
+        return v
 
     @model_validator(mode="after")
     def _relative_with_bisection(self) -> SearchConfig:

@@ -66,10 +66,14 @@ def canonical_json(
 def search_identity(s: SearchConfig) -> dict[str, Any]:
     """The ``search:`` section as the identity holds it: ``on_diverged`` only when it is
     ``unsafe`` (a results file written before the key existed failed a diverged run's case, so
-    ``fail`` hashes as that file does)."""
+    ``fail`` hashes as that file does), ``safe_run_stop`` only when it is on."""
     doc = s.model_dump(mode="json")
     if s.on_diverged == "fail":
         doc.pop("on_diverged", None)
+    # the safe-run stop only when it is on: a study without it hashes as one written before it
+    # existed
+    if s.safe_run_stop is None:
+        doc.pop("safe_run_stop", None)
     return doc
 
 

@@ -267,6 +267,8 @@ def build_tasks(
     m = study.config.measures
     tail = float(m.tail_s) if m.tail_s is not None else 2.0 * float(m.period_max_s)
     geometry_bytes = int(study.config.execution.geometry_table_max_mib * 2**20)
+    stop_cfg = study.config.search.safe_run_stop
+    safe_stop = stop_cfg.rule() if stop_cfg is not None else None
     tasks: dict[tuple[int, int, int], CaseTask] = {}
     for i, rec in enumerate(records):
         window = record_window(rec.accel_g, rec.dt_s, study)
@@ -291,6 +293,7 @@ def build_tasks(
                     realization_quantile=study.config.search.realization_quantile,
                     definition=study.measure_definition,
                     geometry_table_max_bytes=geometry_bytes,
+                    safe_stop=safe_stop,
                 )
     return tasks
 

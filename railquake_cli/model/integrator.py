@@ -442,33 +442,40 @@ def _add_bumpstops(Rh, U, Vv, c, nd, n_stop, stop_g, clear, k, td):  # noqa: PLR
 
 
 @numba.njit(cache=True, inline="always")
-def _add_maxwell(Rh, Vv, A, c, td, ptr, idx, val, k, v, f, n, F, r0):  # noqa: ANN001, ANN202, PLR0913
+def _add_maxwell(Rh, c, theta, ptr, idx, val, F, F_prev):  # noqa: ANN001, ANN202, PLR0913
     """Add the Maxwell elements' generalised forces −F_e·g_e of car ``c`` at t + θΔt to the
-    Wilson-θ load ``Rh``: F_e(t + θΔt) by the element's trapezoidal step over θΔt from its state
-    F_e(t), with the stroke rate predicted from the step's start, g_e·(U̇ + θΔt·Ü) (explicit,
-    as the bump stops; docs/model-vehicle.md, "Damper elements"). Keeps g_e·U̇(t) in ``r0``."""
-    for e in range(k.shape[0]):
-        rate0 = 0.0
-        rate_th = 0.0
-        for p in range(ptr[e], ptr[e + 1]):
-            i = idx[p]
-            rate0 += val[p] * Vv[c, i]
-            rate_th += val[p] * (Vv[c, i] + td * A[c, i])
-        r0[c, e] = rate0
-        f_th = force_step(F[c, e], rate0, rate_th, td, k[e], v[e], f[e], n[e])
+    Wilson-θ load ``Rh``: F_e(t + θΔt) extrapolated from the element's last two states,
+    F_e(t) + θ·(F_e(t) − F_e(t − Δt)) (explicit, as the bump stops' force is; second order, as
+    the step; docs/model-vehicle.md, "Damper elements")."""
+    for e in range(ptr.shape[0] - 1):
+        f_th = F[c, e] + theta * (F[c, e] - F_prev[c, e])
         for p in range(ptr[e], ptr[e + 1]):
             Rh[idx[p]] -= f_th * val[p]
 
 
 @numba.njit(cache=True, inline="always")
-def _step_maxwell(Vv, c, dt, ptr, idx, val, k, v, f, n, F, r0):  # noqa: ANN001, ANN202, PLR0913
+def _step_maxwell(Vv, c, dt, ptr, idx, val, k, v, f, n, F, F_prev, r0):  # noqa: ANN001, ANN202, PLR0913
     """Advance car ``c``'s Maxwell forces over the step from the stroke rates at its start
-    (``r0``) and at its end (the updated ``Vv``): the trapezoidal step, solved exactly."""
+    (``r0``) and at its end (the updated ``Vv``), the trapezoidal step solved exactly (the last
+    force kept in ``F_prev``); ``r0`` then holds the end's rates, the next step's start."""
     for e in range(k.shape[0]):
         rate1 = 0.0
         for p in range(ptr[e], ptr[e + 1]):
             rate1 += val[p] * Vv[c, idx[p]]
+        F_prev[c, e] = F[c, e]
         F[c, e] = force_step(F[c, e], r0[c, e], rate1, dt, k[e], v[e], f[e], n[e])
+        r0[c, e] = rate1
+
+
+@numba.njit(cache=True, inline="always")
+def _maxwell_rates(Vv, ptr, idx, val, r0):  # noqa: ANN001, ANN202
+    """The stroke rates g_e·U̇ of every car's Maxwell elements (the run's start)."""
+    for c in range(Vv.shape[0]):
+        for e in range(ptr.shape[0] - 1):
+            rate = 0.0
+            for p in range(ptr[e], ptr[e + 1]):
+                rate += val[p] * Vv[c, idx[p]]
+            r0[c, e] = rate
 
 
 def maxwell_csr(rows: NDArray[np.float64]) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]]:
@@ -684,10 +691,14 @@ def run_kernel_numba(
     td = theta * dt
     # dampers with series stiffness (Maxwell elements): stroke rows g_e in CSR form (mx_ptr,
     # mx_idx, mx_val), series stiffness, law; their forces are states, zero at the start (no
-    # static force in a damper), the stroke rates at the step's start kept for its end
+    # static force in a damper), with the step before's (for the extrapolation to t + θΔt) and
+    # the stroke rates at the step's start (for its end)
     n_mx = mx_k.shape[0]
     mx_F = np.zeros((n_cars, max(n_mx, 1)))
+    mx_Fp = np.zeros((n_cars, max(n_mx, 1)))
     mx_r0 = np.zeros((n_cars, max(n_mx, 1)))
+    if n_mx > 0:
+        _maxwell_rates(Vv, mx_ptr, mx_idx, mx_val, mx_r0)
     # track-surface output: sums and weights of the centred box average of the absolute motion
     # over each sample interval (width sample_every steps, half weights at the ends when it is
     # even; anti-aliasing), accumulated into the whole record's arrays (normalised by the caller)
@@ -842,10 +853,7 @@ def run_kernel_numba(
                 if stops_on:
                     _add_bumpstops(Rh, U, Vv, c, nd, n_stop, stop_g, stop_clear, stop_k, td)
                 if n_mx > 0:
-                    _add_maxwell(
-                        Rh, Vv, A, c, td, mx_ptr, mx_idx, mx_val, mx_k, mx_v, mx_f, mx_n,
-                        mx_F, mx_r0,
-                    )  # fmt: skip
+                    _add_maxwell(Rh, c, theta, mx_ptr, mx_idx, mx_val, mx_F, mx_Fp)
                 for i in range(nd):
                     Rh_all[c, i] = Rh[i]
                 for jj in range(nwd):
@@ -1084,7 +1092,10 @@ def run_kernel_numba(
                     U[c, i] = unew
                     A[c, i] = acc1
                 if n_mx > 0:
-                    _step_maxwell(Vv, c, dt, mx_ptr, mx_idx, mx_val, mx_k, mx_v, mx_f, mx_n, mx_F, mx_r0)
+                    _step_maxwell(
+                        Vv, c, dt, mx_ptr, mx_idx, mx_val, mx_k, mx_v, mx_f, mx_n, mx_F, mx_Fp,
+                        mx_r0,
+                    )  # fmt: skip
                 for j in range(nwd):
                     Fc_prev[c, j] = Fc[c, j]
                     Fc[c, j] = Fc_new[c, j]
@@ -1299,6 +1310,7 @@ def run_kernel_numpy(
     for e in range(n_mx):
         mx_G[e, mx_idx[mx_ptr[e] : mx_ptr[e + 1]]] = mx_val[mx_ptr[e] : mx_ptr[e + 1]]
     mx_F = np.zeros((n_cars, n_mx))
+    mx_Fp = np.zeros((n_cars, n_mx))
 
     def bridge_loads(Fcn, span, xi, sin_l, sin_v, sin_t, idx_l, idx_v, idx_t):
         F = Fcn.reshape(n_ws, 4)
@@ -1342,12 +1354,7 @@ def run_kernel_numpy(
                 Rh -= f @ stop_g
             if n_mx > 0:
                 mx_rate0 = Vv @ mx_G.T
-                mx_rate_th = (Vv + theta * dt * A) @ mx_G.T
-                f_th = np.array([
-                    [force_step.py_func(mx_F[c, e], mx_rate0[c, e], mx_rate_th[c, e], theta * dt,
-                                        mx_k[e], mx_v[e], mx_f[e], mx_n[e]) for e in range(n_mx)]
-                    for c in range(n_cars)
-                ]).reshape(n_cars, n_mx)
+                f_th = mx_F + theta * (mx_F - mx_Fp)
                 Rh -= f_th @ mx_G
             base = Rh @ Khat_inv.T
             rb = (1.0 - theta) * Fb - gamma * ag_th + a0 * q + a2 * qd + 2.0 * qdd
@@ -1430,6 +1437,7 @@ def run_kernel_numpy(
             A = acc1
             if n_mx > 0:
                 mx_rate1 = Vv @ mx_G.T
+                mx_Fp = mx_F
                 mx_F = np.array([
                     [force_step.py_func(mx_F[c, e], mx_rate0[c, e], mx_rate1[c, e], dt, mx_k[e],
                                         mx_v[e], mx_f[e], mx_n[e]) for e in range(n_mx)]

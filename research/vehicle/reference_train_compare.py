@@ -1,0 +1,146 @@
+"""What the reference train's sourced yaw damper moves (docs/reproduction.md, "The reference
+train at 350 and 400 km/h"): the exported slices of configs/reproduce-reference-train.yaml
+(docs/reproduction/reference-train/T<period>/) against the committed grid's cases at the same
+speeds (docs/reproduction/cases/T<period>/), and the lower-speed check (low-T0.9/).
+
+Per period and speed: the cases' states, the per-case limit ratio new/dashpot (median with a
+90 % record-bootstrap interval), the limit modes; then every claim of the reproduction
+(research.reproduction.claims) recomputed on the grid with the new train's 350 and 400 km/h
+cases in place of the dashpot's, where they exist, beside the committed verdicts.
+
+    python -m research.vehicle.reference_train_compare docs/reproduction
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+N_BOOT = 2000
+SEED = 0
+
+
+def _rows(path: Path) -> list[dict[str, str]]:
+    with path.open(newline="", encoding="utf-8") as f:
+        return list(csv.DictReader(f))
+
+
+def _key(r: dict[str, str]) -> tuple[str, float, float]:
+    return r["record"], float(r["speed_kmh"]), float(r["period_s"])
+
+
+def _ratio_summary(pairs: list[tuple[float, float]]) -> dict[str, Any]:
+    r = np.array([b / a for a, b in pairs if a > 0 and b > 0])
+    if r.size == 0:
+        return {"cases": 0}
+    rng = np.random.default_rng(SEED)
+    boot = np.median(r[rng.integers(0, r.size, (N_BOOT, r.size))], axis=1)
+    return {
+        "cases": int(r.size),
+        "median_ratio": float(np.median(r)),
+        "ci90": [float(np.quantile(boot, 0.05)), float(np.quantile(boot, 0.95))],
+        "min_ratio": float(r.min()),
+        "max_ratio": float(r.max()),
+        "higher": int(np.sum(r > 1)),
+        "lower": int(np.sum(r < 1)),
+    }
+
+
+def compare_slice(old_rows: list[dict[str, str]], new_rows: list[dict[str, str]]) -> list[dict]:
+    old = {_key(r): r for r in old_rows}
+    out = []
+    speeds = sorted({float(r["speed_kmh"]) for r in new_rows})
+    for v in speeds:
+        pairs, states_old, states_new, modes_old, modes_new = [], {}, {}, {}, {}
+        for r in new_rows:
+            if float(r["speed_kmh"]) != v:
+                continue
+            o = old[_key(r)]
+            states_old[o["state"]] = states_old.get(o["state"], 0) + 1
+            states_new[r["state"]] = states_new.get(r["state"], 0) + 1
+            if o["state"] == "done" and r["state"] == "done":
+                pairs.append((float(o["limit_pga_g"]), float(r["limit_pga_g"])))
+                modes_old[o["limit_mode"]] = modes_old.get(o["limit_mode"], 0) + 1
+                modes_new[r["limit_mode"]] = modes_new.get(r["limit_mode"], 0) + 1
+        out.append(
+            {
+                "speed_kmh": v,
+                "period_s": float(new_rows[0]["period_s"]),
+                "states_dashpot": states_old,
+                "states_sourced": states_new,
+                "limit_ratio": _ratio_summary(pairs),
+                "modes_dashpot": modes_old,
+                "modes_sourced": modes_new,
+            }
+        )
+    return out
+
+
+def merged_claims(root: Path, new_dir: Path) -> list[dict[str, Any]]:
+    """The reproduction's claims on the grid with the new cases in place of the dashpot's."""
+    from research.reproduction.claims import claims
+    from research.reproduction.exports import read_slices
+
+    with tempfile.TemporaryDirectory() as tmp:
+        cases = Path(tmp) / "cases"
+        shutil.copytree(root / "cases", cases)
+        for sl in sorted(new_dir.glob("T*")):
+            if not (sl / "cases.csv").is_file():
+                continue
+            target = cases / sl.name / "cases.csv"
+            old = _rows(target)
+            header = list(old[0])
+            new = {_key(r): r for r in _rows(sl / "cases.csv")}
+            merged = [{h: new[_key(r)].get(h, r[h]) for h in header} if _key(r) in new else r
+                      for r in old]  # fmt: skip
+            with target.open("w", newline="", encoding="utf-8") as f:
+                w = csv.DictWriter(f, fieldnames=header)
+                w.writeheader()
+                w.writerows(merged)
+        return claims(read_slices(cases))
+
+
+def main(root: Path) -> dict[str, Any]:
+    new_dir = root / "reference-train"
+    doc: dict[str, Any] = {"slices": [], "low_speed_check": None, "claims": []}
+    for sl in sorted(new_dir.glob("T*")):
+        if (sl / "cases.csv").is_file():
+            old = _rows(root / "cases" / sl.name / "cases.csv")
+            doc["slices"].extend(compare_slice(old, _rows(sl / "cases.csv")))
+    low = new_dir / "low-T0.9" / "cases.csv"
+    if low.is_file():
+        doc["low_speed_check"] = compare_slice(_rows(root / "cases" / "T0.9" / "cases.csv"), _rows(low))
+    if doc["slices"]:
+        committed = {c["id"]: c for c in json.loads((root / "claims.json").read_text())}
+        for c in merged_claims(root, new_dir):
+            old = committed.get(c["id"], {})
+            doc["claims"].append(
+                {
+                    "id": c["id"],
+                    "value": c.get("value"),
+                    "ci90": c.get("ci90"),
+                    "verdict": c.get("verdict"),
+                    "committed_value": old.get("value"),
+                    "committed_verdict": old.get("verdict"),
+                    "moved": c.get("verdict") != old.get("verdict"),
+                }
+            )
+    doc["periods_rerun_s"] = sorted({s["period_s"] for s in doc["slices"]})
+    return doc
+
+
+if __name__ == "__main__":
+    root = Path(sys.argv[1] if len(sys.argv) > 1 else "docs/reproduction")
+    out = main(root)
+    (root / "reference-train" / "comparison.json").write_text(
+        json.dumps(out, indent=1, ensure_ascii=False, default=float) + "\n", encoding="utf-8"
+    )
+    moved = [c["id"] for c in out["claims"] if c["moved"]]
+    print(json.dumps({"periods_rerun_s": out["periods_rerun_s"], "claims_moved": moved}))

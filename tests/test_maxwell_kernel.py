@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
-from validation_helpers import SmallVehicle, drive_kernel, hertz_compression
+from validation_helpers import SmallVehicle, contact_vector, drive_kernel, hertz_compression
 
 from railquake_cli import G_MPS2
 from railquake_cli.model.bridge import build_bridge
@@ -27,7 +27,6 @@ from railquake_cli.model.presets import load_preset
 from railquake_cli.model.run import prepare_case
 from railquake_cli.records import load_record
 from tests.studies import run_study_text, tiny_study
-from validation_helpers import contact_vector
 
 TWIN_RTOL = 1e-9
 IVP_RTOL = 1e-11

@@ -131,9 +131,8 @@ def _reference_with_maxwell_yaw(b, train, speed_kmh):
 
 @pytest.fixture(scope="module")
 def planar_maxwell():
-    from tests.test_stability_reference import CONTACT, SAME_DOFS, TRAIN, Bogie
-
     from railquake_cli.model.creep import static_creep_coefficients
+    from tests.test_stability_reference import CONTACT, SAME_DOFS, TRAIN, Bogie
 
     yaw = {"series_stiffness_Npm": YAW_K, "law": {"c_Nspm": YAW_C}}
     train = dataclasses.replace(TRAIN, **SAME_DOFS).with_overrides(

@@ -25,8 +25,8 @@ from railquake_cli.model import integrator
 from railquake_cli.model.bridge import BridgeModel
 from railquake_cli.model.contact import contact_vector as _contact_vector
 from railquake_cli.model.creep import static_creep_coefficients
-from railquake_cli.model.params import ContactParams, SolverParams, TrainParams
 from railquake_cli.model.damper import law_arrays
+from railquake_cli.model.params import ContactParams, SolverParams, TrainParams
 
 
 @dataclass(frozen=True)

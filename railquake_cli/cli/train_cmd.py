@@ -101,6 +101,7 @@ def _value(v: Any) -> str:
         from railquake_cli.model.damper import damper_from_config
 
         d = damper_from_config(v, "damper")
+        assert d is not None
         slopes, rates = d.law.slopes_Nspm, d.law.rates_mps[1:-1]
         law = f"{slopes[0]:.6g} N·s/m"
         for c, r in zip(slopes[1:], rates, strict=False):

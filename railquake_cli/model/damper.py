@@ -293,7 +293,9 @@ def _law_from_config(value: Any, where: str) -> DamperLaw:
                 if any(c <= 0 for c in slopes):
                     raise ParameterError("every slope must be > 0")
                 rates, forces = [0.0], [0.0]
-                for c, v in zip(slopes, [*breaks, (breaks[-1] if breaks else 0.0) + 1.0], strict=True):
+                for c, v in zip(
+                    slopes, [*breaks, (breaks[-1] if breaks else 0.0) + 1.0], strict=True
+                ):
                     forces.append(forces[-1] + c * (v - rates[-1]))
                     rates.append(v)
                 law = DamperLaw(tuple(rates), tuple(forces))

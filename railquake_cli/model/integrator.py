@@ -478,7 +478,9 @@ def _maxwell_rates(Vv, ptr, idx, val, r0):  # noqa: ANN001, ANN202
             r0[c, e] = rate
 
 
-def maxwell_csr(rows: NDArray[np.float64]) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]]:
+def maxwell_csr(
+    rows: NDArray[np.float64],
+) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]]:
     """The stroke rows g_e (n_e × nd) in CSR form (row pointers, column indices, values): a
     damper couples few DOFs."""
     ptr = np.zeros(rows.shape[0] + 1, dtype=np.int64)
@@ -1438,11 +1440,24 @@ def run_kernel_numpy(
             if n_mx > 0:
                 mx_rate1 = Vv @ mx_G.T
                 mx_Fp = mx_F
-                mx_F = np.array([
-                    [force_step.py_func(mx_F[c, e], mx_rate0[c, e], mx_rate1[c, e], dt, mx_k[e],
-                                        mx_v[e], mx_f[e], mx_n[e]) for e in range(n_mx)]
-                    for c in range(n_cars)
-                ]).reshape(n_cars, n_mx)
+                mx_F = np.array(
+                    [
+                        [
+                            force_step.py_func(
+                                mx_F[c, e],
+                                mx_rate0[c, e],
+                                mx_rate1[c, e],
+                                dt,
+                                mx_k[e],
+                                mx_v[e],
+                                mx_f[e],
+                                mx_n[e],
+                            )
+                            for e in range(n_mx)
+                        ]
+                        for c in range(n_cars)
+                    ]
+                ).reshape(n_cars, n_mx)
             Fc_prev = Fc
             Fc = Fc_new
             ut = baseb + theta * Fb_new / khat_b
@@ -1518,7 +1533,11 @@ def run_kernel_numpy(
                 )
                 if hot:
                     last_hot = s1
-                if stats[S_EXCEEDED] == 0.0 and s1 >= safe_stop[0] and s1 - last_hot >= safe_stop[2]:
+                if (
+                    stats[S_EXCEEDED] == 0.0
+                    and s1 >= safe_stop[0]
+                    and s1 - last_hot >= safe_stop[2]
+                ):
                     stats[S_SAFE_STOP] = 1.0
                     break
     state_end[0], state_end[1], state_end[2] = q, qd, qdd

@@ -173,7 +173,7 @@ def _bumpstop_arguments(car, train) -> tuple[NDArray[np.float64], NDArray[np.flo
     return secondary_lateral_vectors(car), par
 
 
-def _maxwell_arguments(car) -> tuple[NDArray[Any], ...]:
+def _maxwell_arguments(car) -> tuple[Any, Any, Any, Any, Any, Any, Any]:
     """The kernel's Maxwell-element arguments (``integrator.maxwell_csr`` of the stroke rows,
     then ``damper.law_arrays``); empty arrays when the car has none."""
     from railquake_cli.model.damper import law_arrays

@@ -143,7 +143,10 @@ def state_matrix(
     n = M.shape[0]
     # the car's own damper elements (train.yaw_damper and the like: not in C), each linearised
     # at its law's first slope, then the dashpots that ``series_stiffness`` turns into ones
-    own = [(el.g, el.damper.law.slopes_Nspm[0], el.damper.series_stiffness_Npm) for el in lin.car.maxwell]
+    own = [
+        (el.g, el.damper.law.slopes_Nspm[0], float(el.damper.series_stiffness_Npm or math.inf))
+        for el in lin.car.maxwell
+    ]
     if not series_stiffness and not own:
         A = np.zeros((2 * n, 2 * n))
         A[:n, n:] = np.eye(n)

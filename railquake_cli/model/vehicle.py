@@ -39,8 +39,8 @@ from numpy.typing import NDArray
 
 from railquake_cli import G_MPS2
 from railquake_cli.errors import ParameterError, RunFailure
-from railquake_cli.model.params import ContactParams, TrainParams
 from railquake_cli.model.damper import MaxwellDamper
+from railquake_cli.model.params import ContactParams, TrainParams
 
 RIGID_BODY_DOFS = ("y", "z", "phi", "psi", "theta")
 """DOF names a body may have, in the order they are numbered within a body."""

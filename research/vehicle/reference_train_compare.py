@@ -58,7 +58,11 @@ def compare_slice(old_rows: list[dict[str, str]], new_rows: list[dict[str, str]]
     out = []
     speeds = sorted({float(r["speed_kmh"]) for r in new_rows})
     for v in speeds:
-        pairs, states_old, states_new, modes_old, modes_new = [], {}, {}, {}, {}
+        pairs: list[tuple[float, float]] = []
+        states_old: dict[str, int] = {}
+        states_new: dict[str, int] = {}
+        modes_old: dict[str, int] = {}
+        modes_new: dict[str, int] = {}
         for r in new_rows:
             if float(r["speed_kmh"]) != v:
                 continue
@@ -116,7 +120,9 @@ def main(root: Path) -> dict[str, Any]:
             doc["slices"].extend(compare_slice(old, _rows(sl / "cases.csv")))
     low = new_dir / "low-T0.9" / "cases.csv"
     if low.is_file():
-        doc["low_speed_check"] = compare_slice(_rows(root / "cases" / "T0.9" / "cases.csv"), _rows(low))
+        doc["low_speed_check"] = compare_slice(
+            _rows(root / "cases" / "T0.9" / "cases.csv"), _rows(low)
+        )
     if doc["slices"]:
         committed = {c["id"]: c for c in json.loads((root / "claims.json").read_text())}
         for c in merged_claims(root, new_dir):

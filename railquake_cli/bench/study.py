@@ -190,8 +190,10 @@ search:
   pga_max_g: 1.0
   on_safe_at_bound: censor
   check_zero: {check_zero}
+  safe_run_stop: {safe_run_stop}
 """
-"""The study of :func:`bench_study` (``check_zero`` as the reference grid sets it)."""
+"""The study of :func:`bench_study` (``check_zero`` as the reference grid sets it; the safe-run
+stop off, or on with its defaults)."""
 
 REFERENCE_SPEEDS = 7
 REFERENCE_PERIODS = 10
@@ -241,22 +243,37 @@ def throughput(results_path: str | Path, wall_s: float, workers: int) -> dict[st
     }
 
 
-def bench_study(workers: int = 2, check_zero: bool = False, out_dir: str | None = None) -> dict:
+def bench_study(
+    workers: int = 2,
+    check_zero: bool = False,
+    out_dir: str | None = None,
+    safe_run_stop: bool = False,
+) -> dict:
     """Run :data:`BENCH_STUDY` end to end with ``rq run``'s engine at ``workers`` processes;
-    return :func:`throughput` of it."""
+    return :func:`throughput` of it, with its cases' states and limits (``states``,
+    ``limits_g``) for a comparison between variants."""
+    from railquake_cli.results import read_results
     from railquake_cli.study.config import load_study
     from railquake_cli.study.engine import RunOptions, run_study
 
     with tempfile.TemporaryDirectory(dir=out_dir) as tmp:
         path = Path(tmp) / "bench-study.yaml"
-        path.write_text(BENCH_STUDY.format(check_zero=str(check_zero).lower()))
+        path.write_text(
+            BENCH_STUDY.format(
+                check_zero=str(check_zero).lower(), safe_run_stop="on" if safe_run_stop else "off"
+            )
+        )
         study = load_study(path)
         out = Path(tmp) / "bench-study.h5"
         t0 = time.perf_counter()
         run_study(study, out, RunOptions(workers=workers, fresh=True))
         wall = time.perf_counter() - t0
         result = throughput(out, wall, workers)
+        res = read_results(out)
+        result["states"] = res.state.ravel().tolist()
+        result["limits_g"] = [float(x) for x in res.limit_pga_g.ravel()]
     result["check_zero"] = check_zero
+    result["safe_run_stop"] = safe_run_stop
     result["machine"] = f"{platform.node()} {platform.processor() or platform.machine()}"
     return result
 
@@ -322,4 +339,37 @@ def writer_throughput(n_cases: int = 600, samples: int = 10_500, seed: int = 0) 
         "samples_per_track": samples,
         "file_MB": size / 1e6,
         "workers_saturating_at_4s": rate * 4.0,
+    }
+
+
+def bench_safe_run_stop(workers: int = 2, pairs: int = 1) -> dict[str, Any]:
+    """:func:`bench_study` without and with the safe-run stop, alternated ``pairs`` times (off,
+    on, off, on, …): the median cases per core-hour of each, their ratio, and how many of the 16
+    cases' states and limits are the same."""
+    import statistics
+
+    off, on = [], []
+    for _ in range(max(1, pairs)):
+        off.append(bench_study(workers=workers))
+        on.append(bench_study(workers=workers, safe_run_stop=True))
+    a = statistics.median(r["cases_per_core_hour"] for r in off)
+    b = statistics.median(r["cases_per_core_hour"] for r in on)
+    same = sum(
+        1
+        for s0, s1, l0, l1 in zip(
+            off[0]["states"], on[0]["states"], off[0]["limits_g"], on[0]["limits_g"], strict=True
+        )
+        if s0 == s1 and (l0 == l1 or (l0 != l0 and l1 != l1))
+    )
+    return {
+        "cases_per_core_hour_off": a,
+        "cases_per_core_hour_on": b,
+        "safe_run_stop_ratio": b / a,
+        "reference_grid_hours_off": statistics.median(r["reference_grid_hours"] for r in off),
+        "reference_grid_hours_on": statistics.median(r["reference_grid_hours"] for r in on),
+        "cases_same_limit_and_state": same,
+        "cases": len(off[0]["states"]),
+        "pairs": max(1, pairs),
+        "all_off_cases_per_core_hour": [r["cases_per_core_hour"] for r in off],
+        "all_on_cases_per_core_hour": [r["cases_per_core_hour"] for r in on],
     }

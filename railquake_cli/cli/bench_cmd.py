@@ -57,22 +57,40 @@ def bench(ctx, repeats, as_json):
     show_default=True,
     help="Synthetic cases for the writer-throughput measurement.",
 )
+@click.option(
+    "--safe-run-stop",
+    "stop_pairs",
+    type=click.IntRange(0, 10),
+    default=0,
+    show_default=True,
+    help="Also time the study with search.safe_run_stop on against off, alternated this many "
+    "times (0: not).",
+)
 @json_option
-def bench_study_command(workers, writer_cases, as_json):
+def bench_study_command(workers, writer_cases, stop_pairs, as_json):
     """The study-throughput benchmark: a fixed small study (4 bundled far-field records × 2
     speeds × 2 periods, 8 halvings, whole-record criterion window and track records) end to end
     through rq run's engine; cases per core-hour; the reference grid's estimated hours on this
     machine (44 records × 7 speeds × 10 periods, scaled by simulated seconds); and the finished
-    cases per second the single results writer absorbs (synthetic instant cases).
+    cases per second the single results writer absorbs (synthetic instant cases). With
+    --safe-run-stop N, the same study without and with search.safe_run_stop, alternated N times:
+    the ratio of their cases per core-hour and how many cases keep their limit.
 
     \b
     Example:
       rq bench study --json
+      rq bench study --safe-run-stop 2 --json
     """
     from railquake_cli.bench import bench_study, writer_throughput
 
     out = bench_study(workers=workers)
+    out.pop("states", None)
+    out.pop("limits_g", None)
     out.update(writer_throughput(writer_cases))
+    if stop_pairs:
+        from railquake_cli.bench.study import bench_safe_run_stop
+
+        out.update(bench_safe_run_stop(workers=workers, pairs=stop_pairs))
     if as_json:
         print_json(out)
         return

@@ -11,9 +11,9 @@ pytest.importorskip("railquake_cli.model.run")
 from studies import run_study_text  # noqa: E402
 
 from railquake_cli.bench import (  # noqa: E402
-    BENCH_STUDY,
     REFERENCE_PERIODS,
     REFERENCE_SPEEDS,
+    bench_study_text,
     throughput,
     writer_throughput,
 )
@@ -70,11 +70,14 @@ def test_writer_throughput_runs_synthetic_cases_through_the_engine():
 def test_bench_study_is_the_reference_grids_settings():
     from railquake_cli.study.config import parse_study
 
-    for flag in ("true", "false"):
-        study = parse_study(BENCH_STUDY.format(check_zero=flag), "bench.yaml")
+    for flag in (True, False):
+        study = parse_study(bench_study_text(check_zero=flag), "bench.yaml")
         assert study.n_cases == 16
         assert study.config.search.steps == 8
-        assert study.config.search.check_zero is (flag == "true")
+        assert study.config.search.check_zero is flag
+        assert study.config.search.safe_run_stop is None
+    on = parse_study(bench_study_text(safe_run_stop=True), "bench.yaml")
+    assert on.config.search.safe_run_stop is not None
 
 
 def test_bench_command_group(runner):

@@ -174,4 +174,5 @@ def test_train_show_lists_each_damper_with_its_series_stiffness_and_law():
                     zip(damper.law.rates_mps, damper.law.forces_N, strict=True)
                 )
                 assert d["parallel_dashpot_Nspm"] == getattr(train, coefficient)
-    assert elements == 4  # crh380a-sditt's three, crh2-liu2021-sourced's yaw damper
+    # crh380a-sditt's three, the yaw dampers of crh2-liu2021-sourced and crh2-liu2021-sditt-yaw
+    assert elements == 5

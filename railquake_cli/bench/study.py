@@ -195,6 +195,14 @@ search:
 """The study of :func:`bench_study` (``check_zero`` as the reference grid sets it; the safe-run
 stop off, or on with its defaults)."""
 
+
+def bench_study_text(check_zero: bool = False, safe_run_stop: bool = False) -> str:
+    """:data:`BENCH_STUDY` with its two switches filled in."""
+    return BENCH_STUDY.format(
+        check_zero=str(check_zero).lower(), safe_run_stop="on" if safe_run_stop else "off"
+    )
+
+
 REFERENCE_SPEEDS = 7
 REFERENCE_PERIODS = 10
 
@@ -258,11 +266,7 @@ def bench_study(
 
     with tempfile.TemporaryDirectory(dir=out_dir) as tmp:
         path = Path(tmp) / "bench-study.yaml"
-        path.write_text(
-            BENCH_STUDY.format(
-                check_zero=str(check_zero).lower(), safe_run_stop="on" if safe_run_stop else "off"
-            )
-        )
+        path.write_text(bench_study_text(check_zero, safe_run_stop))
         study = load_study(path)
         out = Path(tmp) / "bench-study.h5"
         t0 = time.perf_counter()

@@ -228,9 +228,9 @@ def _study(m: Measured) -> Any:
         )
         return parse_study(text, "reference-slice.yaml", ROOT / "configs", resolve_records=True)
     if m.study == "bench":
-        from railquake_cli.bench.study import BENCH_STUDY
+        from railquake_cli.bench.study import bench_study_text
 
-        return parse_study(BENCH_STUDY.format(check_zero="false"), "bench-study.yaml", ROOT)
+        return parse_study(bench_study_text(), "bench-study.yaml", ROOT)
     return load_study(ROOT / m.study)
 
 

@@ -20,7 +20,7 @@ from railquake_cli.errors import ParameterError
 @dataclass(frozen=True)
 class SafeRunStop:
     husid: float = 0.99
-    bridge_decay_times: float = 1.0
+    bridge_decay_times: float = 2.0
     quiet_s: float = 2.0
     margin: float = 0.5
 

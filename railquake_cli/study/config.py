@@ -143,7 +143,7 @@ class SafeRunStopConfig(_Strict):
     (model/safe_stop.py; docs/config.md)."""
 
     husid: float = Field(default=0.99, gt=0, le=1)
-    bridge_decay_times: float = Field(default=1.0, ge=0, le=20)
+    bridge_decay_times: float = Field(default=2.0, ge=0, le=20)
     quiet_s: float = Field(default=2.0, ge=0, le=60)
     margin: float = Field(default=0.5, gt=0, lt=1)
 

@@ -131,3 +131,22 @@ def test_a_study_with_the_stop_runs_and_keeps_its_limits(tmp_path):
     b = read_results(run_study_text(tmp_path, on, "on"))
     for field in ("state", "limit_pga_g", "max_qp_at_limit", "measure_values"):
         np.testing.assert_array_equal(getattr(a, field), getattr(b, field), err_msg=field)
+
+
+def test_the_stop_acts_within_the_running_range_only(tmp_path):
+    """Beyond the train's running range (crh2-liu2021: 350 km/h) its hunting can set in at any
+    time, so those cases run without the stop; within it they have it."""
+    from railquake_cli.study.config import parse_study
+    from railquake_cli.study.plan import build_tasks, load_records
+
+    text = (
+        tiny_study("t")
+        .replace("speeds_kmh: [300]", "speeds_kmh: [300, 400]")
+        .replace("search:\n", "search:\n  safe_run_stop: on\n", 1)
+    )
+    study = parse_study(text, tmp_path / "s.yaml")
+
+    tasks = build_tasks(study, load_records(study))
+    by_speed = {t.speed_kmh: t.safe_stop for t in tasks.values()}
+    assert by_speed[300.0] == SafeRunStop()
+    assert by_speed[400.0] is None

@@ -12,6 +12,7 @@ back to the study file or its configuration.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,7 +27,11 @@ from railquake_cli.measures.conditioning import Conditioning, resample_factor
 from railquake_cli.study.case import CaseTask
 from railquake_cli.study.config import Study
 from railquake_cli.study.identity import as_file_was_made, config_diff
-from railquake_cli.study.provenance import running_range_warning, train_provenance
+from railquake_cli.study.provenance import (
+    running_range_kmh,
+    running_range_warning,
+    train_provenance,
+)
 from railquake_cli.study.search import SearchSettings
 
 Index = tuple[int, int, int]
@@ -269,6 +274,10 @@ def build_tasks(
     geometry_bytes = int(study.config.execution.geometry_table_max_mib * 2**20)
     stop_cfg = study.config.search.safe_run_stop
     safe_stop = stop_cfg.rule() if stop_cfg is not None else None
+    # the safe-run stop acts within the train's running range only: beyond it the train's own
+    # hunting can set in at any time, earthquake or not (docs/performance.md, "Where
+    # derailments happen"), so no time after the shaking is safe to stop at
+    range_kmh = running_range_kmh(study) if safe_stop is not None else math.inf
     tasks: dict[tuple[int, int, int], CaseTask] = {}
     for i, rec in enumerate(records):
         window = record_window(rec.accel_g, rec.dt_s, study)
@@ -293,7 +302,7 @@ def build_tasks(
                     realization_quantile=study.config.search.realization_quantile,
                     definition=study.measure_definition,
                     geometry_table_max_bytes=geometry_bytes,
-                    safe_stop=safe_stop,
+                    safe_stop=safe_stop if speed <= range_kmh + 1e-9 else None,
                 )
     return tasks
 

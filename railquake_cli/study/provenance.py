@@ -32,6 +32,14 @@ def train_provenance(study: Study) -> dict[str, Any]:
     }
 
 
+def running_range_kmh(study: Study) -> float:
+    """The running range of the study's train preset [km/h] (the preset's stated range; the
+    study's overrides may move the true one, which ``running_range_warning`` says)."""
+    from railquake_cli.model.presets import load_preset
+
+    return float(load_preset(train_preset_name(study.config)).running_range_kmh)
+
+
 def running_range_warning(study: Study) -> str | None:
     """One line when the study's speeds exceed its train preset's running range (DESIGN §2.1:
     beyond it the limits would measure the train's hunting, not the earthquake); None within."""

@@ -46,6 +46,7 @@ def check(row: dict[str, str]) -> dict[str, Any]:
     pga = float(row["limit_pga_g"]) + BRACKET_G
     run = case.run(pga, stop_on_exceed=False, histories=True)
     h = run.histories
+    assert h is not None
     t = h["time_s"]
     P, Q = h["P_N"], h["Q_N"]
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -57,7 +58,7 @@ def check(row: dict[str, str]) -> dict[str, Any]:
     for r in RULES:
         stop = SafeRunStop(**r)
         t0 = earliest_stop_s(stop, acc, rec.meta.dt_s, period, params.bridge.damping_ratio)
-        hot = (qp >= r["margin"] * QP_LIMIT).any(axis=1)
+        hot = np.asarray((qp >= r["margin"] * QP_LIMIT).any(axis=1))
         n_quiet = int(np.ceil(r["quiet_s"] / dt - 1e-9))
         t_stop = None
         last_hot = -1

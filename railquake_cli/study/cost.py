@@ -192,6 +192,10 @@ class CaseInput:
     shape: RunShape
     runs: RunMix
     realizations: int = 1
+    safe_share: float = 1.0
+    """The share of the coupled segment a safe run integrates: 1, or with the safe-run stop
+    (``search.safe_run_stop``) its earliest time plus the quiet time over the segment (a safe
+    run that is not quiet by then goes on: an estimate from below for such runs)."""
 
 
 @dataclass(frozen=True)
@@ -218,7 +222,7 @@ def case_cost(
     cal = cal or CALIBRATION
     f = cal.unsafe_fraction if case.runs.stop_unsafe else 1.0
     k = max(1, int(case.realizations))
-    whole_runs = case.runs.safe + f * case.runs.unsafe
+    whole_runs = case.runs.safe * case.safe_share + f * case.runs.unsafe
     run_s = cal.scale * machine_factor * case.shape.unit_cost_s(cal)
     return CaseCost(
         index=case.index,
@@ -381,9 +385,28 @@ def case_inputs_from_tasks(
                 shape=run_shape(t.params, float(t.dt_s), tuple(t.window_s), float(t.speed_kmh)),
                 runs=mix,
                 realizations=int(t.realizations),
+                safe_share=safe_share(t),
             )
         )
     return out
+
+
+def safe_share(task: Any) -> float:
+    """:attr:`CaseInput.safe_share` of a ``CaseTask``."""
+    stop = getattr(task, "safe_stop", None)
+    if stop is None:
+        return 1.0
+    from railquake_cli.model.safe_stop import earliest_stop_s
+
+    p = task.params
+    t_stop = earliest_stop_s(
+        stop, task.accel_g, float(task.dt_s), float(task.period_s), p.bridge.damping_ratio
+    )
+    start = float(task.window_s[0]) - p.solver.preroll_s
+    length = float(task.window_s[1]) - start
+    if not math.isfinite(t_stop) or length <= 0:
+        return 1.0
+    return min(1.0, max(0.0, (t_stop + stop.quiet_s - start) / length))
 
 
 def estimate_plan(

@@ -150,3 +150,31 @@ def test_the_stop_acts_within_the_running_range_only(tmp_path):
     by_speed = {t.speed_kmh: t.safe_stop for t in tasks.values()}
     assert by_speed[300.0] == SafeRunStop()
     assert by_speed[400.0] is None
+
+
+def test_rq_plan_counts_a_safe_run_to_its_earliest_stop(tmp_path):
+    """The cost model's share of a safe run with the stop: its earliest time plus the quiet time
+    over the coupled segment (pre-roll and window), 1 without the stop or beyond the range."""
+    from railquake_cli.study.config import parse_study
+    from railquake_cli.study.cost import safe_share
+    from railquake_cli.study.plan import build_tasks, load_records
+
+    text = (
+        tiny_study("t")
+        .replace("speeds_kmh: [300]", "speeds_kmh: [300, 400]")
+        .replace("window:\n  start_s: 2.0\n  duration_s: 2.0\n", "")
+        .replace("search:\n", "search:\n  safe_run_stop: on\n", 1)
+    )
+    study = parse_study(text, tmp_path / "s.yaml")
+    tasks = build_tasks(study, load_records(study))
+    for t in tasks.values():
+        share = safe_share(t)
+        if t.speed_kmh > 350:
+            assert share == 1.0
+            continue
+        stop = t.safe_stop
+        t_stop = earliest_stop_s(stop, t.accel_g, t.dt_s, t.period_s, 0.05)
+        start = t.window_s[0] - t.params.solver.preroll_s
+        expect = (t_stop + stop.quiet_s - start) / (t.window_s[1] - start)
+        assert share == pytest.approx(min(1.0, expect), rel=1e-12)
+        assert share < 1.0

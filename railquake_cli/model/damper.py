@@ -101,15 +101,8 @@ class DamperLaw:
 
 def _odd_interp(x: float, xs: Sequence[float], ys: Sequence[float]) -> float:
     """The odd, piecewise-linear function through (xs, ys) for x ≥ 0, extended by its last
-    slope."""
-    s = 1.0 if x >= 0 else -1.0
-    a = abs(x)
-    n = len(xs)
-    i = 0
-    while i < n - 2 and a > xs[i + 1]:
-        i += 1
-    slope = (ys[i + 1] - ys[i]) / (xs[i + 1] - xs[i])
-    return s * (ys[i] + slope * (a - xs[i]))
+    slope (:func:`odd_interp`, the kernels' one form, run by the interpreter)."""
+    return float(odd_interp.py_func(x, xs, ys, len(xs)))
 
 
 @dataclass(frozen=True)

@@ -25,10 +25,10 @@ def compare(without: str, with_stop: str) -> dict[str, Any]:
     la, lb = a.limit_pga_g, b.limit_pga_g
     same_limit = (la == lb) | (np.isnan(la) & np.isnan(lb))
     modes_same = a.limit_mode == b.limit_mode if a.limit_mode is not None else None
-    done = (a.state == CASE_DONE) & (b.state == CASE_DONE)
-    rel = np.abs(b.measure_values - a.measure_values) / np.maximum(
-        np.abs(a.measure_values), 1e-300
-    )
+    # the measures of the cases whose limit did not move: what the stop changes in the limit
+    # state's track record (after the stop the bridge alone, without the train's feedback)
+    done = (a.state == CASE_DONE) & (b.state == CASE_DONE) & same_limit
+    rel = np.abs(b.measure_values - a.measure_values) / np.maximum(np.abs(a.measure_values), 1e-300)
     per_measure = {
         m: float(np.nanmax(np.where(done, rel[..., i], np.nan))) for i, m in enumerate(a.measures)
     }

@@ -12,7 +12,7 @@ running_range_evidence: >-
   Linearly stable to 800 km/h (eigenvalues with the yaw damper's Maxwell state, its law linearised
   at its first slope, gravity stiffness on). The blow-off matters more: on the quiet, irregular
   bridge (one car, 60 s, T1 = 0.3 s, seeds 2021, 1, 2) it runs clean to 380 km/h with every seed
-  and hunts at 400 km/h with seed 2021 and at 420 km/h with seed 2 (flange-to-flange limit cycles
+  and hunts at 400 km/h with seed 2021 and at 420 km/h with seeds 1 and 2 (flange-to-flange limit cycles
   at 2.5-2.6 Hz: the saturated damper no longer holds the bogies' yaw):
   docs/vehicle/running-range.json. The range is the highest clean speed rounded down to 50 km/h,
   350 km/h. Read as a linear dashpot of its first slope, the same damper hunts from 300 km/h

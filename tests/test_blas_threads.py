@@ -4,7 +4,7 @@ The case set-up's linear algebra (the bridge's eigen-solve, the car's K̂⁻¹) 
 order on two BLAS threads than on one, which moved a whole-record run's max Q/P by 3e-12
 (RSN953_a, 300 km/h, T1 = 0.5 s at its limit): a study run through the CLI (one thread, set by
 `rq`) and the same case through the library, a Dask worker or a user's OMP_NUM_THREADS=4 then
-disagreed in the last bits. `PreparedCase` pins the set-up to one thread (`_one_blas_thread`), so
+disagreed in the last bits. `PreparedCase` pins the set-up to one thread (`one_blas_thread`), so
 a case's numbers are bit-identical on one machine with one build whatever the BLAS thread count
 (docs/results-format.md, "Reproducibility"); across machines BLAS kernels differ anyway."""
 
@@ -19,7 +19,7 @@ from railquake_cli.records import load_record
 
 
 def _clear_caches() -> None:
-    for f in (mrun._bridge_cached, mrun._vehicle_cached, mrun._irregularity_cached):
+    for f in (mrun.bridge_cached, mrun._vehicle_cached, mrun._irregularity_cached):
         f.cache_clear()
 
 
@@ -43,7 +43,7 @@ def test_case_numbers_do_not_depend_on_the_blas_thread_count():
 def test_the_set_up_runs_on_one_blas_thread_whatever_the_callers_limit():
     seen = []
 
-    @mrun._one_blas_thread
+    @mrun.one_blas_thread
     def probe() -> None:
         seen.extend(i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas")
 

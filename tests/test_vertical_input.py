@@ -42,7 +42,7 @@ tests/vertical_references.py and against the model without it.
 Tests 5 and 6 were written against commit 4a91822, where the track record's ground-driven girder
 motion used the vertical modes of span 0 (``obs_v[vert_offset : vert_offset + n_vert]``) while
 the observation point lies on the middle span: the relative vertical motion at the observation
-point was identically zero (error 1.0). Commit a1f8b95 (``_span_vertical_shape``) fixed it.
+point was identically zero (error 1.0). Commit a1f8b95 (``span_vertical_shape``) fixed it.
 
 Runtime ~20 s (the numpy twin ~11 s of it), with numba's cache warm.
 """
@@ -62,8 +62,9 @@ from vertical_references import (
 )
 
 from railquake_cli import G_MPS2
+from railquake_cli.model.bridge_alone import bridge_alone_response
 from railquake_cli.model.params import ModelParams
-from railquake_cli.model.run import bridge_alone_response, prepare_case
+from railquake_cli.model.run import prepare_case
 from railquake_cli.records.at2 import read_at2
 
 THREE = Path(__file__).parent / "data" / "three-component"

@@ -56,10 +56,10 @@ from railquake_cli.measures.conditioning import Conditioning
 from railquake_cli.measures.definition import limit_state_measures
 from railquake_cli.model import integrator, twin
 from railquake_cli.model.bridge import _lateral_matrices, build_bridge
+from railquake_cli.model.bridge_alone import bridge_alone_response
 from railquake_cli.model.params import BridgeParams, ModelParams
 from railquake_cli.model.run import (
     TrackRecord,
-    bridge_alone_response,
     ground_velocity_displacement,
     prepare_case,
 )

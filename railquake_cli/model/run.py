@@ -115,7 +115,7 @@ def wheel_name(index: int, wheelsets_per_car: int = 4) -> str:
     return f"car{car + 1}/ws{ws + 1}/{'LR'[side]}"
 
 
-def _one_blas_thread(fn):
+def one_blas_thread(fn):
     """Run ``fn`` with the BLAS libraries (numpy's and scipy's OpenBLAS/MKL) on one thread.
 
     A case's set-up does its linear algebra there (the bridge's eigen-solve, the car's K̂⁻¹, the
@@ -136,7 +136,7 @@ def _one_blas_thread(fn):
 
 
 @functools.lru_cache(maxsize=16)
-def _bridge_cached(bridge_params, period_s: float, n_spans: int) -> BridgeModel:
+def bridge_cached(bridge_params, period_s: float, n_spans: int) -> BridgeModel:
     return build_bridge(bridge_params, period_s, n_spans)
 
 
@@ -186,7 +186,7 @@ def _maxwell_arguments(car) -> tuple[Any, Any, Any, Any, Any, Any, Any]:
     return (*integrator.maxwell_csr(rows), *law_arrays([el.damper for el in car.maxwell]))
 
 
-def _vertical_samples(vertical_accel_g: NDArray[np.float64], n: int) -> NDArray[np.float64]:
+def vertical_samples(vertical_accel_g: NDArray[np.float64], n: int) -> NDArray[np.float64]:
     """The vertical component on the horizontal's ``n`` samples (the same recording, the same
     step): cut to them or padded with zeros after its end (PEER's components of one recording
     may differ by a few samples)."""
@@ -201,7 +201,7 @@ def _vertical_samples(vertical_accel_g: NDArray[np.float64], n: int) -> NDArray[
     return out
 
 
-def _span_vertical_shape(b: BridgeModel, x_m: float) -> NDArray[np.float64]:
+def span_vertical_shape(b: BridgeModel, x_m: float) -> NDArray[np.float64]:
     """The vertical sine modes' shapes sin(nπξ)·scale at x on its span: what the girders'
     ground-driven vertical modal response (the same on every span) gives there."""
     s = min(int(x_m // b.span_m), b.n_spans - 1)
@@ -210,7 +210,7 @@ def _span_vertical_shape(b: BridgeModel, x_m: float) -> NDArray[np.float64]:
     return np.sin(n * math.pi * xi) * b.vert_scale
 
 
-def _check_positive(name: str, value: float) -> None:
+def check_positive(name: str, value: float) -> None:
     if not (isinstance(value, (int, float, np.floating)) and math.isfinite(value) and value > 0):
         raise ParameterError(f"{name} = {value!r}: must be a finite number > 0")
 
@@ -218,7 +218,7 @@ def _check_positive(name: str, value: float) -> None:
 class PreparedCase:
     """A case (record, speed, T1, window) ready to run at any PGA."""
 
-    @_one_blas_thread
+    @one_blas_thread
     def __init__(
         self,
         params: ModelParams,
@@ -239,9 +239,9 @@ class PreparedCase:
             raise ParameterError(
                 f"entry_offset_m = {entry_offset_m!r}: must be a finite number >= 0"
             )
-        _check_positive("speed_kmh", speed_kmh)
-        _check_positive("period_s", period_s)
-        _check_positive("record dt_s", record_dt_s)
+        check_positive("speed_kmh", speed_kmh)
+        check_positive("period_s", period_s)
+        check_positive("record dt_s", record_dt_s)
         acc = np.asarray(record_accel_g, dtype=np.float64)
         if acc.ndim != 1 or acc.size < 2 or not np.all(np.isfinite(acc)):
             raise ParameterError(
@@ -298,7 +298,7 @@ class PreparedCase:
             raise ParameterError(
                 f"bridge.n_spans = {n_spans}: the train and the analysed window need {n_needed} spans"
             )
-        self.bridge = _bridge_cached(p_b, self.period_s, n_spans)
+        self.bridge = bridge_cached(p_b, self.period_s, n_spans)
         b = self.bridge
         # a spatially varying input: every support's motion, the record at the reference support
         # (model/spatial_input.py); the supports the wave reaches first move before the record
@@ -339,7 +339,7 @@ class PreparedCase:
             agv_all[-n_lo : -n_lo + n_rec + 1] = np.interp(
                 np.arange(n_rec + 1),
                 np.arange(acc.size) * m,
-                _vertical_samples(vertical_accel_g, acc.size) / pga * G_MPS2,
+                vertical_samples(vertical_accel_g, acc.size) / pga * G_MPS2,
             )
             vgv_all, dgv_all = ground_velocity_displacement(agv_all, self.dt_s)
             self._vground_unit = np.ascontiguousarray(np.vstack([agv_all, vgv_all, dgv_all]))
@@ -688,7 +688,7 @@ class PreparedCase:
         cached = getattr(self, "_vertical_track_cache", None)
         if cached is None:
             b = self.bridge
-            shape = _span_vertical_shape(b, self.observation_x_m)
+            shape = span_vertical_shape(b, self.observation_x_m)
             girder = np.stack([self._girder_v_unit[r] @ shape for r in (2, 1, 0)])
             cached = box_average(
                 np.vstack([girder, self._vground_unit]), self.sample_every, self._n_track_all
@@ -936,104 +936,4 @@ def prepare_case(
         safe_stop,
         vertical_accel_g,
         spatial,
-    )
-
-
-@_one_blas_thread
-def bridge_alone_response(
-    params: ModelParams,
-    record_accel_g: NDArray[np.float64],
-    record_dt_s: float,
-    period_s: float,
-    pga_g: float,
-    n_spans: int,
-    tail_s: float = DEFAULT_TAIL_S,
-    vertical_accel_g: NDArray[np.float64] | None = None,
-) -> TrackRecord:
-    """The bridge alone (no train) under a whole record scaled to ``pga_g`` [g]: the track-surface
-    absolute motion at the observation point (mid-span of the middle span, rail level, track
-    centre-line), from the record's first sample plus ``tail_s`` of free vibration, computed
-    exactly as a case's bridge-alone segments are (same modal Wilson-θ, step, box averaging).
-
-    Used to validate those segments against an independent integration and to show what the
-    bridge does without the train. With ``vertical_accel_g`` (the same recording's vertical
-    component [g], scaled by the horizontal's factor) the record holds the vertical motion at
-    the same point too."""
-    params.validate()
-    _check_positive("record dt_s", record_dt_s)
-    _check_positive("period_s", period_s)
-    acc = np.asarray(record_accel_g, dtype=np.float64)
-    pga = float(np.max(np.abs(acc)))
-    if acc.ndim != 1 or acc.size < 2 or pga <= 0 or not np.all(np.isfinite(acc)):
-        raise ParameterError("record: the acceleration must be a finite, non-zero 1-D array")
-    sol = params.solver
-    r, m = samples_and_steps(record_dt_s, sol.dt_s)
-    dt = record_dt_s / m
-    every = m // r
-    n_rec = (acc.size - 1) * m
-    n_hi = n_rec + int(math.ceil(tail_s / record_dt_s - 1e-9)) * m
-    ag = np.zeros(n_hi + 1)
-    ag[: n_rec + 1] = np.interp(
-        np.arange(n_rec + 1), np.arange(acc.size) * m, acc * (pga_g / pga) * G_MPS2
-    )
-    vg, dg = ground_velocity_displacement(ag, dt)
-    b = _bridge_cached(params.bridge, float(period_s), int(n_spans))
-    p_b = params.bridge
-    obs, _ = b.shape_at((b.n_spans // 2 + 0.5) * b.span_m, p_b.track_offset_m, p_b.rail_height_m)
-    obs = np.ascontiguousarray(obs)
-    n_track = n_hi // every + 1
-    sums = np.zeros((4, n_track))
-    state = np.zeros((3, b.n_modes))
-    state[2] = -b.gamma * ag[0]
-    kernel = (
-        integrator.bridge_alone_kernel_numba
-        if sol.kernel == "numba"
-        else twin.bridge_alone_kernel_numpy
-    )
-    kernel(
-        n_hi, dt, sol.theta, ag, vg, dg, b.omega_rps, b.zeta, b.gamma,
-        np.ascontiguousarray(np.flatnonzero(obs), dtype=np.int64), state, obs, 0, 0, every,
-        sums[0], sums[1], sums[2], sums[3], np.zeros((0, 1)),
-    )  # fmt: skip
-    out = sums[:3] / np.where(sums[3] > 0, sums[3], 1.0)
-    ground = box_average(np.vstack([ag, vg, dg]), every, n_track)
-    vertical: dict[str, NDArray[np.float64]] = {}
-    if vertical_accel_g is not None:
-        agv = np.zeros(n_hi + 1)
-        agv[: n_rec + 1] = np.interp(
-            np.arange(n_rec + 1),
-            np.arange(acc.size) * m,
-            _vertical_samples(vertical_accel_g, acc.size) * (pga_g / pga) * G_MPS2,
-        )
-        vgv, dgv = ground_velocity_displacement(agv, dt)
-        kv = slice(b.vert_offset, b.vert_offset + b.n_vert)
-        hist = np.zeros((3, n_hi + 1, b.n_vert))
-        (
-            integrator.modal_ground_history_numba
-            if sol.kernel == "numba"
-            else twin.modal_ground_history_numpy
-        )(dt, sol.theta, agv, b.omega_rps[kv], b.zeta[kv], b.vertical_participation(), hist)
-        shape = _span_vertical_shape(b, (b.n_spans // 2 + 0.5) * b.span_m)
-        girder = np.stack([hist[r] @ shape for r in (2, 1, 0)])
-        vb = box_average(np.vstack([girder, agv, vgv, dgv]), every, n_track)
-        vertical = {
-            "vertical_accel_mps2": np.ascontiguousarray(vb[0] + vb[3]),
-            "vertical_velocity_mps": np.ascontiguousarray(vb[1] + vb[4]),
-            "vertical_displacement_m": np.ascontiguousarray(vb[2] + vb[5]),
-            "ground_vertical_accel_mps2": np.ascontiguousarray(vb[3]),
-            "ground_vertical_velocity_mps": np.ascontiguousarray(vb[4]),
-            "ground_vertical_displacement_m": np.ascontiguousarray(vb[5]),
-        }
-    return TrackRecord(
-        accel_mps2=np.ascontiguousarray(out[0]),
-        velocity_mps=np.ascontiguousarray(out[1]),
-        displacement_m=np.ascontiguousarray(out[2]),
-        dt_s=record_dt_s / r,
-        window_s=(0.0, 0.0),
-        coupled_s=(0.0, 0.0),
-        tail_s=(n_hi - n_rec) * dt,
-        ground_accel_mps2=np.ascontiguousarray(ground[0]),
-        ground_velocity_mps=np.ascontiguousarray(ground[1]),
-        ground_displacement_m=np.ascontiguousarray(ground[2]),
-        **vertical,
     )

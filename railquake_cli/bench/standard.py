@@ -99,6 +99,7 @@ def standard_case(
         sp = SpatialInput(
             float(STANDARD_SPATIAL["apparent_velocity_mps"]),
             coherency=str(STANDARD_SPATIAL["coherency"]),
+            window="reference",  # the uniform run's window: the per-step cost is compared
         )
     return prepare_case(
         params, acc, dt, 300.0, 0.7, (t0, t0 + window_duration_s), vertical_accel_g=v, spatial=sp

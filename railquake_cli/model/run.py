@@ -47,7 +47,7 @@ from railquake_cli.model.bridge import BridgeModel, build_bridge, spans_needed
 from railquake_cli.model.contact import contact_vector
 from railquake_cli.model.params import ModelParams
 from railquake_cli.model.safe_stop import SafeRunStop, earliest_stop_s
-from railquake_cli.model.spatial_input import SpatialInput
+from railquake_cli.model.spatial_input import SpatialInput, window_met_by_train
 from railquake_cli.model.track_record import (
     TrackRecord,
     box_average,
@@ -264,7 +264,6 @@ class PreparedCase:
             raise ParameterError(
                 f"window_s = ({t0}, {t1}): must satisfy 0 <= start < end <= record duration {duration:.3f} s"
             )
-        self.window_s = (t0, t1)
         if not (math.isfinite(tail_s) and tail_s >= 0):
             raise ParameterError(f"tail_s = {tail_s!r}: must be a finite number >= 0")
         sol = params.solver
@@ -274,25 +273,52 @@ class PreparedCase:
         self.dt_s = record_dt_s / m
         self.sample_every = m // r
         self.track_dt_s = record_dt_s / r
-        i0 = int(round(t0 / record_dt_s))
-        i1 = int(round(t1 / record_dt_s))
-        self.record_index = (i0, i1)
-        window_steps = (i1 - i0) * m
         # the pre-roll is a whole number of record samples, so the hand-off falls on a sample
         n_pre = int(math.ceil(sol.preroll_s / record_dt_s - 1e-9))
         self.preroll_steps = n_pre * m
         self.ramp_steps = max(1, self.preroll_steps // 2)
+        train = params.train
+        p_b = params.bridge
+
+        def spans_for(a: float, b: float) -> int:
+            # the bridge: long enough for the train and the distance it travels
+            steps = (
+                self.preroll_steps + (int(round(b / record_dt_s)) - int(round(a / record_dt_s))) * m
+            )
+            travel = self.speed_mps * steps * self.dt_s
+            return spans_needed(p_b, train.train_length_m + travel + entry_offset_m)
+
+        if spatial is not None and spatial.follows_train:
+            # the window as the train meets the travelling motion (docs/model.md)
+            assert spatial.apparent_velocity_mps is not None
+            t0, t1 = window_met_by_train(
+                (t0, t1),
+                speed_mps=self.speed_mps,
+                preroll_s=n_pre * record_dt_s,
+                train_length_m=train.train_length_m,
+                start_x_m=p_b.end_spans * p_b.span_m + entry_offset_m,
+                reference_x_for=lambda a, b: (
+                    SpatialInput.reference_support(
+                        p_b.n_spans if p_b.n_spans is not None else spans_for(a, b)
+                    )
+                    * p_b.span_m
+                ),
+                apparent_velocity_mps=spatial.apparent_velocity_mps,
+                direction=spatial.wave_direction,
+            )
+            t0, t1 = max(t0, 0.0), min(t1, duration)
+        self.window_s = (t0, t1)
+        i0 = int(round(t0 / record_dt_s))
+        i1 = int(round(t1 / record_dt_s))
+        self.record_index = (i0, i1)
+        window_steps = (i1 - i0) * m
         self.n_steps = self.preroll_steps + window_steps
         self.n_samples = (i1 - i0) * r + 1
         pga = float(np.max(np.abs(acc)))
         if pga <= 0:
             raise ParameterError("record: all samples are zero, it cannot be scaled to a PGA")
         self.record_pga_g = pga
-        # the bridge: long enough for the train and the distance it travels
-        train = params.train
-        travel = self.speed_mps * self.n_steps * self.dt_s
-        p_b = params.bridge
-        n_needed = spans_needed(p_b, train.train_length_m + travel + entry_offset_m)
+        n_needed = spans_for(t0, t1)
         n_spans = p_b.n_spans if p_b.n_spans is not None else n_needed
         if n_spans < n_needed:
             raise ParameterError(

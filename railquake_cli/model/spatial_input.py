@@ -138,6 +138,65 @@ def wave_delays_s(
     return np.asarray(sign * (x - x[reference]) / apparent_velocity_mps)
 
 
+WINDOW_PLACES = ("train", "reference")
+
+
+def window_met_by_train(
+    window_s: tuple[float, float],
+    *,
+    speed_mps: float,
+    preroll_s: float,
+    train_length_m: float,
+    start_x_m: float,
+    reference_x_for: Callable[[float, float], float],
+    apparent_velocity_mps: float,
+    direction: str = "with_train",
+) -> tuple[float, float]:
+    """The criterion window ``(t0, t1)`` of the record at the reference support, moved to the
+    times at which the train meets that part of the record.
+
+    Under a wave of apparent velocity V the ground at x moves as the record at the reference
+    support x_r delayed by τ(x) = ±(x − x_r)/V (+: the wave runs with the train). An axle at
+    x(t) meets record time r(t) = t − τ(x(t)), which grows with t at the rate 1 ∓ v/V > 0. The
+    window returned is the shortest interval in which some axle of the train meets every record
+    time of [t0, t1]: it starts when the first axle to do so meets t0 and ends when the last one
+    meets t1. The train's rear axle is at ``start_x_m`` when the coupled run starts, the
+    pre-roll ``preroll_s`` before the window, and its axles span ``train_length_m`` ahead of it.
+    ``reference_x_for(t0, t1)`` is the reference support's position on the bridge a window
+    ``(t0, t1)`` needs (the bridge's length follows the window's); the two are solved together
+    by fixed-point iteration, which ends when the bridge stops changing (taking the wider
+    window if it alternates). An infinite velocity returns the window unchanged."""
+    t0, t1 = float(window_s[0]), float(window_s[1])
+    v, big_v = float(speed_mps), float(apparent_velocity_mps)
+    sign = 1.0 if direction == "with_train" else -1.0
+    if not v < big_v:
+        raise ParameterError(
+            f"apparent_velocity_mps = {big_v:g}: the criterion window can follow the train only "
+            f"through a wave faster than the train ({v:g} m/s)"
+        )
+    offsets = (0.0, float(train_length_m))
+    x_rear = start_x_m + v * preroll_s  # the rear axle's position when the window starts
+    seen: list[tuple[float, float]] = []
+    a, b = t0, t1
+    for _ in range(16):
+        x_r = float(reference_x_for(a, b))
+        # start: an axle at x meets t0 at t0 + τ(x), the train standing where it is then
+        a_new = min(t0 + sign * (x_rear + o - x_r) / big_v for o in offsets)
+        # end: an axle at x(t) = x_rear + o + v·(t − a_new) meets t1 when t − τ(x(t)) = t1
+        b_new = max(
+            (t1 + sign * (x_rear + o - v * a_new - x_r) / big_v) / (1.0 - sign * v / big_v)
+            for o in offsets
+        )
+        if (a_new, b_new) == (a, b):
+            return (a, b)
+        if (a_new, b_new) in seen:  # alternating between two bridge lengths: the wider window
+            cycle = seen[seen.index((a_new, b_new)) :]
+            return (min(w[0] for w in cycle), max(w[1] for w in cycle))
+        seen.append((a_new, b_new))
+        a, b = a_new, b_new
+    return (a, b)
+
+
 @dataclass(frozen=True)
 class SupportMotions:
     """The simulated motions at the supports.
@@ -308,10 +367,24 @@ class SpatialInput:
     coherency: str = "none"
     seed: int = 0
     realization: int = 0
+    window: str = "train"
+    """Where the criterion window lies: ``train`` (the record's window as the train meets it,
+    :func:`window_met_by_train`) or ``reference`` (the record's window at the reference
+    support, as given)."""
 
     def __post_init__(self) -> None:
         wave_delays_s([0.0, 1.0], 0, self.apparent_velocity_mps, self.wave_direction)
         coherency_model(self.coherency)
+        if self.window not in WINDOW_PLACES:
+            raise ParameterError(
+                f"window {self.window!r}: expected one of {', '.join(WINDOW_PLACES)}"
+            )
+
+    @property
+    def follows_train(self) -> bool:
+        """Whether the criterion window moves with the motion the train meets (a travelling
+        wave and ``window: train``)."""
+        return self.window == "train" and self.apparent_velocity_mps is not None
 
     @staticmethod
     def reference_support(n_spans: int) -> int:

@@ -284,6 +284,9 @@ class SpatialConfig(_Strict):
     coherency: Literal["none", "harichandran-vanmarcke", "luco-wong"] = "none"
     seed: int = Field(default=0, ge=0, le=2**32 - 1)
     """The conditional simulation's seed (with a coherency model)."""
+    window: Literal["train", "reference"] = "train"
+    """Under a travelling wave, the criterion window as the train meets the record's window
+    (``train``) or the record's window at the reference support (``reference``)."""
 
     @property
     def uniform(self) -> bool:

@@ -301,7 +301,9 @@ def build_tasks(
     if not sp.uniform:
         from railquake_cli.model.spatial_input import SpatialInput
 
-        spatial = SpatialInput(sp.apparent_velocity_mps, sp.wave_direction, sp.coherency, sp.seed)
+        spatial = SpatialInput(
+            sp.apparent_velocity_mps, sp.wave_direction, sp.coherency, sp.seed, window=sp.window
+        )
     tasks: dict[tuple[int, int, int], CaseTask] = {}
     for i, rec in enumerate(records):
         window = record_window(rec.accel_g, rec.dt_s, study)

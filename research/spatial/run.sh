@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# The spatially varying input study (docs/spatial.md): configs/spatial-uniform.yaml and its four
-# variants (wave passage with the train at 1000, 500 and 250 m/s; 500 m/s with
-# Harichandran–Vanmarcke's coherency), each run (or resumed) into out/spatial/<name>.h5 and, when
+# The spatially varying input study (docs/spatial.md): configs/spatial-uniform.yaml and its five
+# variants (wave passage against the train at 500 m/s; with the train at 500, 250 and 1000 m/s;
+# 500 m/s with Harichandran–Vanmarcke's coherency), each run (or resumed) into
+# out/spatial/<name>.h5 and, when
 # complete, exported to docs/spatial/<name>/ (rq export --csv); then the comparison
-# (research/spatial/compare.py). JOBS, MAX_TIME as scripts/reproduce.sh.
+# (research/spatial/compare.py). JOBS, MAX_TIME as scripts/reproduce.sh; NAMES picks inputs.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 RQ=.venv/bin/rq
@@ -12,7 +13,7 @@ OUT=out/spatial
 DOCS=docs/spatial
 JOBS=${JOBS:-2}
 mkdir -p "$OUT" "$DOCS"
-for name in uniform v500 v250 v1000 v500-hv; do
+for name in ${NAMES:-uniform v500-against v500 v250 v1000 v500-hv}; do
   cfg=configs/spatial-$name.yaml
   if [ -f "$DOCS/$name/cases.csv" ]; then echo "$name: already exported" >&2; continue; fi
   rc=0

@@ -315,3 +315,13 @@ def check_can_create(folder: PathLike, for_path: PathLike) -> None:
     os.close(fd)
     with contextlib.suppress(OSError):
         os.unlink(probe)
+
+
+def text_writer(text: str) -> Callable[[Path], None]:
+    """A writer for :func:`write_all_atomically` that writes ``text`` as UTF-8."""
+    data = text.encode("utf-8")
+
+    def write(tmp: Path) -> None:
+        tmp.write_bytes(data)
+
+    return write

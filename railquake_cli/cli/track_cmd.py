@@ -3,6 +3,8 @@ AT2 (and VT2, DT2) files (:mod:`railquake_cli.results.track`)."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import click
 
 from railquake_cli.cli.options import load_results
@@ -52,6 +54,14 @@ TRACK_EXAMPLE = "\b\nExample:\n  rq track results.h5 --record RSN953_a --speed 3
     help="The track's absolute motion, or its motion relative to the ground (the bridge's own "
     "deformation, what a designer's seismic analysis of the bridge gives).",
 )
+@click.option(
+    "--support",
+    type=click.IntRange(min=0),
+    default=None,
+    metavar="I",
+    help="Instead of the track, write support I's ground motion (0: the abutment where the "
+    "train enters) at the case's limit amplitude, for a study with ground.spatial.",
+)
 @force_option
 @json_option
 def track_command(
@@ -63,6 +73,7 @@ def track_command(
     velocity_out: str | None,
     displacement_out: str | None,
     motion: str,
+    support: int | None,
     force: bool,
     as_json: bool,
 ) -> None:
@@ -77,12 +88,23 @@ def track_command(
     check` (with the same --motion) on the three files reproduces the case's stored measures of
     that motion; on the AT2 alone PV and PD come from integrating it from rest and agree closely
     but not exactly.
+
+    With --support I (a study with a spatially varying input) the files hold support I's ground
+    motion instead, at the case's limit amplitude, rebuilt from the stored study, its seed and
+    the record (whose content must be the one the study ran); its first sample is at the record
+    time the title states (before the record for the supports the wave reaches first).
     """
     guard_outputs(
         (("-o", output), ("--velocity", velocity_out), ("--displacement", displacement_out)),
         force=force,
     )
     res = load_results(results)
+    if support is not None:
+        _support_motion(
+            res, record_id, speed_kmh, period_s, support, output, velocity_out,
+            displacement_out, as_json,
+        )  # fmt: skip
+        return
     out = export_track_record(
         res, record_id, speed_kmh, period_s, output, velocity_out, displacement_out, motion
     )
@@ -122,6 +144,55 @@ def track_command(
         f"check it with: rq check {out.path}{vd} --period {period_s:g} --speed {speed_kmh:g} "
         f"--results {res.path}" + (" --motion relative" if motion == "relative" else "")
     )
+
+
+def _support_motion(
+    res: Any,
+    record_id: str,
+    speed_kmh: float,
+    period_s: float,
+    support: int,
+    output: str,
+    velocity_out: str | None,
+    displacement_out: str | None,
+    as_json: bool,
+) -> None:
+    from railquake_cli import G_MPS2
+    from railquake_cli.study.support_motion import case_support_motion, write_support_motion
+
+    m = case_support_motion(res, record_id, speed_kmh, period_s, support)
+    files = write_support_motion(
+        m, res.name, record_id, speed_kmh, period_s, output, velocity_out, displacement_out
+    )
+    if as_json:
+        print_json(
+            {
+                "path": output,
+                "files": files,
+                "record": record_id,
+                "speed_kmh": speed_kmh,
+                "period_s": period_s,
+                "support": m.support,
+                "supports": m.n_supports,
+                "reference_support": m.reference,
+                "x_m": m.x_m,
+                "delay_s": m.delay_s,
+                "t0_s": m.t0_s,
+                "npts": int(m.accel_mps2.size),
+                "dt_s": m.dt_s,
+                "limit_pga_g": m.limit_pga_g,
+            }
+        )
+        return
+    info(
+        f"wrote {output}: support {m.support} of {m.n_supports} (x = {m.x_m:g} m, the wave "
+        f"{m.delay_s:+.3f} s behind support {m.reference}), {m.accel_mps2.size} samples at dt = "
+        f"{m.dt_s:g} s from record time {m.t0_s:+.3f} s, peak "
+        f"{abs(m.accel_mps2).max() / G_MPS2:.4g} g (limit PGA {m.limit_pga_g:.4g} g)"
+    )
+    for kind in ("velocity", "displacement"):
+        if kind in files:
+            info(f"wrote {files[kind]}: the support's ground {kind}")
 
 
 def register(group: click.Group) -> None:

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from railquake_cli.errors import ResultsError
-from railquake_cli.files import write_all_atomically
+from railquake_cli.files import text_writer, write_all_atomically
 
 if TYPE_CHECKING:
     from railquake_cli.records import SeriesKind
@@ -112,7 +112,7 @@ def export_track_record(
         written[kind] = str(target)
     # every file written beside its name first, then all renamed into place: a failure (a full
     # disk) leaves each existing file as it was
-    write_all_atomically([(p, _text_writer(text)) for p, text in texts])
+    write_all_atomically([(p, text_writer(text)) for p, text in texts])
     path = Path(output)
     return TrackExport(
         path=path,
@@ -125,12 +125,3 @@ def export_track_record(
         max_qp_at_limit=float(res.max_qp_at_limit[i, j, k]),
         measures={m: float(res.measure_values[i, j, k, q]) for q, m in enumerate(res.measures)},
     )
-
-
-def _text_writer(text: str) -> Any:
-    data = text.encode("utf-8")
-
-    def write(tmp: Path) -> None:
-        tmp.write_bytes(data)
-
-    return write

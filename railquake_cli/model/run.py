@@ -47,7 +47,11 @@ from railquake_cli.model.bridge import BridgeModel, build_bridge, spans_needed
 from railquake_cli.model.contact import contact_vector
 from railquake_cli.model.params import ModelParams
 from railquake_cli.model.safe_stop import SafeRunStop, earliest_stop_s
-from railquake_cli.model.spatial_input import SpatialInput, window_met_by_train
+from railquake_cli.model.spatial_input import (
+    SpatialInput,
+    given_support_motions,
+    window_met_by_train,
+)
 from railquake_cli.model.track_record import (
     TrackRecord,
     box_average,
@@ -233,6 +237,7 @@ class PreparedCase:
         safe_stop: SafeRunStop | None = None,
         vertical_accel_g: NDArray[np.float64] | None = None,
         spatial: SpatialInput | None = None,
+        support_accel_g: NDArray[np.float64] | None = None,
     ) -> None:
         params.validate()
         if not (math.isfinite(entry_offset_m) and entry_offset_m >= 0):
@@ -331,8 +336,20 @@ class PreparedCase:
         self.spatial = spatial
         lead = lag = 0
         motions = None
+        if support_accel_g is not None and (spatial is None or not spatial.given):
+            raise ParameterError(
+                "support_accel_g: given support motions need SpatialInput(given=True)"
+            )
         if spatial is not None:
-            motions = spatial.motions(acc / pga * G_MPS2, record_dt_s, b)
+            motions = (
+                given_support_motions(
+                    np.asarray(support_accel_g, dtype=np.float64) / pga * G_MPS2,
+                    record_dt_s,
+                    b.n_spans,
+                )
+                if spatial.given and support_accel_g is not None
+                else spatial.motions(acc / pga * G_MPS2, record_dt_s, b)
+            )
             lead = int(round(-motions.t0_s / record_dt_s))
             lag = motions.accel.shape[1] - acc.size - lead
         # the whole record's step grid: step n at record time n·dt, from n_lo = min(0, start of
@@ -940,6 +957,7 @@ def prepare_case(
     safe_stop: SafeRunStop | None = None,
     vertical_accel_g: NDArray[np.float64] | None = None,
     spatial: SpatialInput | None = None,
+    support_accel_g: NDArray[np.float64] | None = None,
 ) -> PreparedCase:
     """Set up one case (record, speed, T1, window, tail); see :class:`PreparedCase`.
     ``entry_offset_m`` moves the train's starting position forward along the bridge [m] (the
@@ -948,7 +966,9 @@ def prepare_case(
     which changes no result; ``safe_stop``: the safe-run stop (None: off);
     ``vertical_accel_g``: the vertical component of the same recording [g] at the record's step
     (None: none), scaled by the horizontal's factor; ``spatial``: a spatially varying transverse
-    input (None: the record at every support)."""
+    input (None: the record at every support); ``support_accel_g``: with
+    ``SpatialInput(given=True)``, every support's given motion [g] (n_spans + 1 rows, the
+    reference support's the record), scaled by the record's factor."""
     return PreparedCase(
         params,
         record_accel_g,
@@ -962,4 +982,5 @@ def prepare_case(
         safe_stop,
         vertical_accel_g,
         spatial,
+        support_accel_g,
     )

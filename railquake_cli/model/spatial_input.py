@@ -371,6 +371,8 @@ class SpatialInput:
     """Where the criterion window lies: ``train`` (the record's window as the train meets it,
     :func:`window_met_by_train`) or ``reference`` (the record's window at the reference
     support, as given)."""
+    given: bool = False
+    """The supports' motions are given (:func:`given_support_motions`), not generated."""
 
     def __post_init__(self) -> None:
         wave_delays_s([0.0, 1.0], 0, self.apparent_velocity_mps, self.wave_direction)
@@ -394,10 +396,33 @@ class SpatialInput:
         """The supports' motions of ``bridge`` (a BridgeModel) given the record ``accel``
         (kept for the last few records and bridges: the cases of one record at other periods
         share them)."""
+        if self.given:
+            raise ParameterError("given support motions are not generated: pass them to the case")
         a = np.ascontiguousarray(accel, dtype=np.float64)
         return _cached_motions(
             self, a.tobytes(), float(dt_s), int(bridge.n_spans), float(bridge.span_m)
         )
+
+
+def given_support_motions(accel: NDArray[np.float64], dt_s: float, n_spans: int) -> SupportMotions:
+    """Given motions of every support (n_spans + 1 rows, from the entry abutment; a
+    site-response analysis' output), as :class:`SupportMotions`: no delays, starting with the
+    record, the reference support n_spans // 2 (whose row is the record)."""
+    a = np.ascontiguousarray(accel, dtype=np.float64)
+    if a.ndim != 2 or a.shape[0] != n_spans + 1 or a.shape[1] < 2:
+        raise ParameterError(
+            f"given support motions: shape {a.shape}, expected {n_spans + 1} supports "
+            f"(the bridge's {n_spans} spans + 1) of at least 2 samples"
+        )
+    if not np.all(np.isfinite(a)):
+        raise ParameterError("given support motions: expected finite samples")
+    return SupportMotions(
+        accel=a,
+        dt_s=float(dt_s),
+        t0_s=0.0,
+        delays_s=np.zeros(n_spans + 1),
+        reference=SpatialInput.reference_support(n_spans),
+    )
 
 
 @functools.lru_cache(maxsize=4)

@@ -116,6 +116,9 @@ class Record:
     vertical: Record | None = None
     """The vertical component of the same recording, when a study pairs one with this record
     (``ground.vertical: record``); None otherwise."""
+    supports: NDArray[np.float64] | None = None
+    """The given transverse motion of every support (n_supports, n) [g], the reference
+    support's the record's own (``ground.spatial.support_records``); None otherwise."""
 
     def __post_init__(self) -> None:
         accel = np.array(self.accel_g, dtype=np.float64, copy=True)
@@ -127,6 +130,12 @@ class Record:
             )
         accel.flags.writeable = False
         object.__setattr__(self, "accel_g", accel)
+        if self.supports is not None:
+            sup = np.array(self.supports, dtype=np.float64, copy=True)
+            if sup.ndim != 2:
+                raise ValueError(f"record {self.meta.id}: supports must be 2-D, got {sup.shape}")
+            sup.flags.writeable = False
+            object.__setattr__(self, "supports", sup)
 
     @property
     def id(self) -> str:
@@ -171,9 +180,14 @@ class Record:
             h.update(b"\0vertical\0")
             h.update(np.asarray([self.vertical.meta.dt_s], dtype="<f8").tobytes())
             h.update(np.ascontiguousarray(self.vertical.accel_g, dtype="<f8").tobytes())
+        if self.supports is not None:  # so are given support motions
+            h.update(b"\0supports\0")
+            h.update(np.asarray(self.supports.shape, dtype="<i8").tobytes())
+            h.update(np.ascontiguousarray(self.supports, dtype="<f8").tobytes())
         return h.hexdigest()
 
     def scaled(self, factor: float) -> Record:
         """A copy with every sample multiplied by ``factor`` (metadata unchanged)."""
         vertical = self.vertical.scaled(factor) if self.vertical is not None else None
-        return Record(self.meta, self.accel_g * float(factor), vertical)
+        supports = self.supports * float(factor) if self.supports is not None else None
+        return Record(self.meta, self.accel_g * float(factor), vertical, supports)

@@ -148,7 +148,9 @@ class StudyResults:
             else "transverse component only"
         )
         sp = self.ground_spatial_doc
-        if sp:
+        if sp and sp.get("support_records"):
+            text += f"; spatially varying: given per-support records ({sp['support_records']})"
+        elif sp:
             v = sp.get("apparent_velocity_mps")
             parts = [
                 f"wave passage at {v:g} m/s {str(sp.get('wave_direction', '')).replace('_', ' ')}"

@@ -69,6 +69,9 @@ class CaseTask:
     spatial: Any = None
     """The spatially varying transverse input (``model.spatial_input.SpatialInput``;
     ``ground.spatial``), None: uniform."""
+    support_accel_g: Any = None
+    """The given motions of the supports [g] (n_supports, n; ``ground.spatial.support_records``),
+    None: generated from the record by ``spatial``."""
 
     @property
     def label(self) -> str:
@@ -93,6 +96,7 @@ class CaseTask:
             safe_stop=self.safe_stop,
             vertical_accel_g=self.vertical_accel_g,
             spatial=self.spatial,
+            support_accel_g=self.support_accel_g,
         )
 
 

@@ -30,6 +30,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from railquake_cli.errors import ConfigError, InputError, ParameterError
+from railquake_cli.study.ground import pair_verticals, resolve_support_records
 from railquake_cli.study.identity import canonical_json
 from railquake_cli.study.yamlmap import (
     KeyPath,
@@ -287,11 +288,29 @@ class SpatialConfig(_Strict):
     window: Literal["train", "reference"] = "train"
     """Under a travelling wave, the criterion window as the train meets the record's window
     (``train``) or the record's window at the reference support (``reference``)."""
+    support_records: str | None = Field(default=None, min_length=1)
+    """A folder of given support motions (a site-response analysis): ``DIR/<record id>/`` with
+    one AT2 file per support, named by its index (``study.ground``)."""
+
+    @model_validator(mode="after")
+    def _given_or_generated(self) -> SpatialConfig:
+        if self.support_records is not None and (
+            self.apparent_velocity_mps is not None or self.coherency != "none"
+        ):
+            raise ValueError(
+                "support_records gives every support's motion: expected no "
+                "apparent_velocity_mps or coherency beside it"
+            )
+        return self
 
     @property
     def uniform(self) -> bool:
         """Whether this is the uniform input (the record at every support at once)."""
-        return self.apparent_velocity_mps is None and self.coherency == "none"
+        return (
+            self.apparent_velocity_mps is None
+            and self.coherency == "none"
+            and self.support_records is None
+        )
 
 
 class GroundConfig(_Strict):
@@ -363,6 +382,8 @@ class StudyRecord:
     catalogue: str | None  # resolved catalogue path, if any
     base_dir: str  # folder relative source paths are relative to
     vertical_id: str | None = None  # the paired vertical component (ground.vertical: record)
+    support_files: tuple[str, ...] | None = None
+    """The given motion of each support, 0 … n_spans (``ground.spatial.support_records``)."""
 
 
 @dataclass(frozen=True)
@@ -475,7 +496,9 @@ def parse_study(
     records = _resolve_records(config, src, Path(base_dir)) if resolve_records else ()
     skipped: tuple[str, ...] = ()
     if records and config.ground.vertical == "record":
-        records, skipped = _pair_verticals(config, records, src, Path(base_dir))
+        records, skipped = pair_verticals(config, records, src, Path(base_dir))
+    if records and config.ground.spatial.support_records is not None:
+        records = resolve_support_records(config, records, src, Path(base_dir))
     if records:
         _check_size(config, len(records) * len(speeds) * len(periods), src, "cases")
     _check_window(config.window, records, src)
@@ -739,52 +762,6 @@ def _resolve_records(config: StudyConfig, src: Source, base_dir: Path) -> tuple[
     if not out:
         raise src.error(("records",), "no records selected; expected at least one")
     return tuple(out)
-
-
-def _pair_verticals(
-    config: StudyConfig, records: Sequence[StudyRecord], src: Source, base_dir: Path
-) -> tuple[tuple[StudyRecord, ...], tuple[str, ...]]:
-    """Each record with the vertical component of its recording (``ground.vertical: record``;
-    :meth:`~railquake_cli.records.PeerFolderSource.vertical_of`), or the records left out for
-    having none (``ground.missing_vertical: skip``)."""
-    from railquake_cli.records import open_source
-
-    sources: dict[tuple[str, str | None], Any] = {}
-    out: list[StudyRecord] = []
-    skipped: list[str] = []
-    entry_of = {e.source: n for n, e in enumerate(config.records)}
-    for r in records:
-        n = entry_of.get(r.source, 0)
-        entry = config.records[n]
-        where: tuple[str | int, ...] = ("records", n)
-        if entry.ids is not None and r.meta.id in entry.ids:
-            where = (*where, "ids", entry.ids.index(r.meta.id))
-        key = (r.source, entry.catalogue)
-        try:
-            if key not in sources:
-                sources[key] = open_source(r.source, catalogue=entry.catalogue, base_dir=base_dir)
-            finder = getattr(sources[key], "vertical_of", None)
-            vid = finder(r.meta) if finder is not None else None
-        except InputError as exc:
-            raise src.error(where, str(exc)) from None
-        if vid is None:
-            if config.ground.missing_vertical == "skip":
-                skipped.append(f"{r.source}/{r.meta.id}")
-                continue
-            raise src.error(
-                where,
-                f"record {r.meta.id} of {r.source} has no vertical component of its recording "
-                "(ground.vertical: record); expected the vertical's file beside it (PEER names it "
-                "…-UP, …-V, …DWN, …UD), or ground.missing_vertical: skip",
-            )
-        out.append(dataclasses.replace(r, vertical_id=vid))
-    if not out:
-        raise src.error(
-            ("ground", "missing_vertical"),
-            "every record was left out for having no vertical component; expected records "
-            "whose sources hold the verticals of their recordings",
-        )
-    return tuple(out), tuple(skipped)
 
 
 def _check_window(window: WindowConfig, records: Sequence[StudyRecord], src: Source) -> None:

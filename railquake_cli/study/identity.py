@@ -73,7 +73,10 @@ def canonical_json(
     # the spatially varying input only when it is not the uniform one: a uniform study hashes as
     # one written before the key existed
     if not config.ground.spatial.uniform:
-        doc.setdefault("ground", {})["spatial"] = config.ground.spatial.model_dump(mode="json")
+        sp = config.ground.spatial
+        doc.setdefault("ground", {})["spatial"] = sp.model_dump(
+            mode="json", exclude={"support_records"} if sp.support_records is None else None
+        )
     return json.dumps(plain_json(doc), sort_keys=True, separators=(",", ":"), allow_nan=True)
 
 

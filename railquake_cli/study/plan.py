@@ -242,6 +242,16 @@ def load_records(study: Study) -> list[Any]:
                     "at one step",
                 )
             rec = Record(rec.meta, rec.accel_g, vert)
+        if r.support_files is not None:
+            from railquake_cli.model.spatial_input import SpatialInput
+            from railquake_cli.study.ground import support_accelerations
+
+            ref = SpatialInput.reference_support(len(r.support_files) - 1)
+            try:
+                sup = support_accelerations(rec, r.support_files, ref, where)
+            except RecordError as exc:
+                raise study.error(("ground", "spatial", "support_records"), str(exc)) from None
+            rec = Record(rec.meta, rec.accel_g, rec.vertical, sup)
         try:  # refused before the results file is created
             if accel.size < 2:
                 raise RecordError(f"{where}: {accel.size} sample(s), expected at least 2")
@@ -302,7 +312,12 @@ def build_tasks(
         from railquake_cli.model.spatial_input import SpatialInput
 
         spatial = SpatialInput(
-            sp.apparent_velocity_mps, sp.wave_direction, sp.coherency, sp.seed, window=sp.window
+            sp.apparent_velocity_mps,
+            sp.wave_direction,
+            sp.coherency,
+            sp.seed,
+            window=sp.window,
+            given=sp.support_records is not None,
         )
     tasks: dict[tuple[int, int, int], CaseTask] = {}
     for i, rec in enumerate(records):
@@ -335,6 +350,9 @@ def build_tasks(
                         else None
                     ),
                     spatial=spatial,
+                    support_accel_g=(
+                        np.asarray(rec.supports) if rec.supports is not None else None
+                    ),
                 )
     return tasks
 

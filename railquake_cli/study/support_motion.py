@@ -65,6 +65,12 @@ def case_support_motion(
             f"{res.path}: the study's ground motion is uniform (every support moves as record "
             f"{record_id}); --support applies to a study with ground.spatial"
         )
+    given = study.config.ground.spatial.support_records
+    if given is not None:
+        raise ResultsError(
+            f"{res.path}: the supports' motions of this study are its given records "
+            f"(ground.spatial.support_records: {given}, folder {record_id}/), not generated"
+        )
     state = int(res.state[i, j, k])
     if state != CASE_DONE:
         raise ResultsError(

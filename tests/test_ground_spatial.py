@@ -120,3 +120,27 @@ def test_rq_track_gives_each_supports_motion(tmp_path, runner):
     args_u = ["track", str(out_u), "--record", "RSN953_a", "--speed", "250", "--period", "0.9"]
     refused = runner.invoke(cli, [*args_u, "--support", "1", "-o", str(tmp_path / "y.AT2")])
     assert refused.exit_code == 2 and "uniform" in refused.output
+
+
+@pytest.mark.parametrize(
+    ("vary", "differs"), [("[ground_motion]", True), ("[irregularity]", False)]
+)
+def test_a_realization_draws_the_supports_anew_when_the_ground_motion_is_varied(vary, differs):
+    """With ``search.vary`` holding ``ground_motion`` realization k ≥ 1 is another draw of the
+    conditional simulation (the reference support still the record); otherwise every
+    realization shares realization 0's motions."""
+    import numpy as np
+
+    from railquake_cli.study.plan import build_tasks, load_records
+
+    text = BASE.replace(
+        "on_safe_at_bound: censor}",
+        f"on_safe_at_bound: censor, realizations: 2, vary: {vary}}}",
+    ) + ("ground: {spatial: {apparent_velocity_mps: 500, coherency: harichandran-vanmarcke}}\n")
+    study = parse_study(text)
+    task = build_tasks(study, load_records(study))[(0, 0, 0)]
+    m0, m1 = (task.prepare(k).support_motions for k in (0, 1))
+    ref = m0.reference
+    assert np.array_equal(m0.accel[ref], m1.accel[ref])
+    others = np.delete(np.arange(m0.accel.shape[0]), ref)
+    assert (not np.allclose(m0.accel[others], m1.accel[others])) is differs

@@ -83,6 +83,10 @@ class CaseTask:
         from railquake_cli.model.run import prepare_case
 
         params, offset = realization_setup(self.params, k, self.realizations, self.vary)
+        spatial = self.spatial
+        if spatial is not None and k > 0 and "ground_motion" in self.vary:
+            # another realization of the supports' conditional simulation
+            spatial = dataclasses.replace(spatial, realization=k)
         return prepare_case(
             params,
             self.accel_g,
@@ -95,7 +99,7 @@ class CaseTask:
             geometry_table_max_bytes=self.geometry_table_max_bytes,
             safe_stop=self.safe_stop,
             vertical_accel_g=self.vertical_accel_g,
-            spatial=self.spatial,
+            spatial=spatial,
             support_accel_g=self.support_accel_g,
         )
 

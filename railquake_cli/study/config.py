@@ -136,7 +136,7 @@ class GridRange(_Strict):
         return [round(self.from_ + i * self.step, 10) for i in range(int(round(n)) + 1)]
 
 
-def _default_vary() -> list[Literal["irregularity", "entry_phase"]]:
+def _default_vary() -> list[Literal["irregularity", "entry_phase", "ground_motion"]]:
     return ["irregularity"]
 
 
@@ -168,7 +168,7 @@ class SearchConfig(_Strict):
     relative_tolerance: float | None = Field(default=None, gt=0, lt=1)
     on_diverged: Literal["unsafe", "fail"] = "unsafe"
     realizations: int = Field(default=1, ge=1, le=64)
-    vary: list[Literal["irregularity", "entry_phase"]] = Field(
+    vary: list[Literal["irregularity", "entry_phase", "ground_motion"]] = Field(
         default_factory=_default_vary, min_length=1
     )
     realization_quantile: float = Field(default=0.5, ge=0, le=1)

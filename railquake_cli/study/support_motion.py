@@ -91,7 +91,10 @@ def case_support_motion(
         task = dataclasses.replace(
             task, spatial=dataclasses.replace(task.spatial, window="reference")
         )
-    case = task.prepare(0)
+    chosen = 0
+    if res.realizations > 1 and res.realization_chosen is not None:
+        chosen = int(res.realization_chosen[i, j, k])
+    case = task.prepare(max(chosen, 0))
     motions = case.support_motions
     assert motions is not None  # a non-uniform input
     n = motions.accel.shape[0]

@@ -169,3 +169,69 @@ def test_a_differential_support_displacement_against_the_absolute_equations():
     hand = np.array([0.0, 0.25 * 0.05, 0.5 * 0.05, 0.0, 0.5 * 0.02])
     assert np.max(np.abs(ref[:, -1] - hand)) < 2e-3 * 0.05
     assert np.max(np.abs(rq_abs[:, -1] - hand)) < 2e-3 * 0.05
+
+
+def _in_the_frame_of(case, f: int) -> None:
+    """Move a prepared case's train into the frame of support ``f``'s ground instead of the
+    reference support's: its inertial load −m·a_f, and every rail's pseudo-static part relative
+    to support f (rebuilt from the case's support motions on the case's own step grid)."""
+    from railquake_cli.model.track_record import ground_velocity_displacement
+
+    m_sup = case.support_motions
+    m = int(round(m_sup.dt_s / case.dt_s))
+    lead = int(round(-m_sup.t0_s / m_sup.dt_s))
+    n_grid = case._n_hi - case._n_lo + 1
+    steps = (np.arange(m_sup.accel.shape[1]) - lead) * m - case._n_lo
+    a = np.interp(np.arange(n_grid), steps, m_sup.accel[f], left=0.0, right=0.0)
+    v, d = ground_velocity_displacement(a, case.dt_s)
+    sl = slice(case._n_c - case._n_lo, case._n_c - case._n_lo + case.n_steps + 1)
+    case._ag_unit = np.ascontiguousarray(a[sl])
+    case._vg_unit = np.ascontiguousarray(v[sl])
+    case._dg_unit = np.ascontiguousarray(d[sl])
+    case._sdisp_unit = np.ascontiguousarray(case._sdisp_unit - case._sdisp_unit[:, [f]])
+    case._svel_unit = np.ascontiguousarray(case._svel_unit - case._svel_unit[:, [f]])
+
+
+@pytest.mark.parametrize("frame", [0, 5])
+def test_the_wheel_forces_do_not_depend_on_the_frame_the_train_is_carried_in(record, frame):
+    """A second formulation of the train in a travelling wave: the same case with the train in
+    the frame of another support's ground (the entry abutment, or a pier some ten spans from the
+    reference), which moves differently from the reference support's by the wave's delays
+    (centimetres, up to 0.3 g apart). The wheel–rail forces depend only on the wheels' motion
+    relative to the rails, so in the continuous equations they do not change; a wrong sign or a
+    missing term in the rails' pseudo-static motion, its velocity or the train's inertial load
+    would move them by the supports' whole relative motion.
+
+    In the discrete scheme the two frames differ by the step's error in carrying the rails'
+    relative motion (a steady frame drift or offset changes nothing to 2e-3 N; a steady frame
+    acceleration of 0.02 m/s² 3.5 N, whatever the iteration's tolerance). Measured at 5e-4 s:
+    P within 6.5e-4 of its peak, max Q/P within 1.6e-5; halving the step roughly halves both
+    (36 N, 1.0e-5), and both stay far below what the step itself changes in the result (max Q/P
+    moves 8.5e-4 relative from 5e-4 s to 2.5e-4 s)."""
+    a, dt = record
+    sp = SpatialInput(500.0, "with_train")
+    qp: dict[tuple[float, object], float] = {}
+    dP: dict[float, float] = {}
+    for step in (5e-4, 2.5e-4):
+        p = _params()
+        p = dataclasses.replace(p, solver=dataclasses.replace(p.solver, dt_s=step))
+        runs = []
+        for f in (None, frame):
+            case = prepare_case(p, a[:1500], dt, 300.0, 0.9, (4.0, 9.0), spatial=sp)
+            if f is not None:
+                assert f != case.support_motions.reference
+                assert abs(case.support_motions.delays_s[f]) > 0.3  # a different ground indeed
+                _in_the_frame_of(case, f)
+            run = case.run(0.3, stop_on_exceed=False, histories=True)
+            runs.append(run)
+            qp[(step, f)] = run.max_qp
+        peak = float(np.max(np.abs(runs[0].histories["P_N"])))
+        dP[step] = float(np.max(np.abs(runs[1].histories["P_N"] - runs[0].histories["P_N"])))
+        assert dP[step] < 1.5e-3 * peak
+        assert qp[(step, frame)] == pytest.approx(qp[(step, None)], rel=5e-5)
+    # the frames converge on each other as the step shrinks ...
+    assert dP[2.5e-4] < 0.75 * dP[5e-4]
+    frames = abs(qp[(2.5e-4, frame)] - qp[(2.5e-4, None)])
+    assert frames < 0.75 * abs(qp[(5e-4, frame)] - qp[(5e-4, None)])
+    # ... and differ by far less than the step's own effect on the result
+    assert frames < 0.05 * abs(qp[(5e-4, None)] - qp[(2.5e-4, None)])

@@ -1,5 +1,6 @@
 """The bridge alone (no train) under a whole record: the track-surface motion at the observation
-point computed exactly as a case's bridge-alone segments are (docs/model.md)."""
+point computed exactly as a case's bridge-alone segments are (docs/model.md), under a uniform or
+a spatially varying transverse input."""
 
 from __future__ import annotations
 
@@ -20,6 +21,7 @@ from railquake_cli.model.run import (
     span_vertical_shape,
     vertical_samples,
 )
+from railquake_cli.model.spatial_input import SpatialInput, SupportMotions
 from railquake_cli.model.track_record import (
     TrackRecord,
     box_average,
@@ -38,6 +40,7 @@ def bridge_alone_response(
     n_spans: int,
     tail_s: float = DEFAULT_TAIL_S,
     vertical_accel_g: NDArray[np.float64] | None = None,
+    spatial: SpatialInput | None = None,
 ) -> TrackRecord:
     """The bridge alone (no train) under a whole record scaled to ``pga_g`` [g]: the track-surface
     absolute motion at the observation point (mid-span of the middle span, rail level, track
@@ -47,7 +50,17 @@ def bridge_alone_response(
     Used to validate those segments against an independent integration and to show what the
     bridge does without the train. With ``vertical_accel_g`` (the same recording's vertical
     component [g], scaled by the horizontal's factor) the record holds the vertical motion at
-    the same point too."""
+    the same point too.
+
+    With ``spatial`` every support moves as ``spatial.motions`` makes it, the record at the
+    reference support n_spans // 2, as in a case (docs/model.md, "Spatially varying input"): the
+    lateral modes are loaded by Σ_i Γ_ki·a_i(t) (``support_gamma``); the track record holds the
+    observation point's absolute motion, the dynamic part plus the pseudo-static part (its
+    span's two supports' grounds interpolated), and as its ground the ground under the point.
+    The supports the wave reaches first move before the record's first sample, so the
+    integration starts there; sample 0 is still the record's first, and the track record runs
+    on past the record's end by the last support's delay, then the tail. The vertical component
+    stays uniform."""
     params.validate()
     check_positive("record dt_s", record_dt_s)
     check_positive("period_s", period_s)
@@ -59,21 +72,43 @@ def bridge_alone_response(
     r, m = samples_and_steps(record_dt_s, sol.dt_s)
     dt = record_dt_s / m
     every = m // r
+    b = bridge_cached(params.bridge, float(period_s), int(n_spans))
+    motions = None
+    lead = lag = 0  # record samples of the supports' motions before and after the record's
+    if spatial is not None:
+        motions = spatial.motions(acc / pga * G_MPS2, record_dt_s, b)
+        lead = int(round(-motions.t0_s / record_dt_s))
+        lag = motions.accel.shape[1] - acc.size - lead
+    # the step grid: step n_lo at the record's first sample, zero ground motion outside it
+    n_lo = lead * m
     n_rec = (acc.size - 1) * m
-    n_hi = n_rec + int(math.ceil(tail_s / record_dt_s - 1e-9)) * m
+    n_tail = int(math.ceil(tail_s / record_dt_s - 1e-9)) * m
+    n_hi = n_lo + n_rec + lag * m + n_tail
     ag = np.zeros(n_hi + 1)
-    ag[: n_rec + 1] = np.interp(
+    ag[n_lo : n_lo + n_rec + 1] = np.interp(
         np.arange(n_rec + 1), np.arange(acc.size) * m, acc * (pga_g / pga) * G_MPS2
     )
     vg, dg = ground_velocity_displacement(ag, dt)
-    b = bridge_cached(params.bridge, float(period_s), int(n_spans))
     p_b = params.bridge
-    obs, _ = b.shape_at((b.n_spans // 2 + 0.5) * b.span_m, p_b.track_offset_m, p_b.rail_height_m)
+    x_obs = (b.n_spans // 2 + 0.5) * b.span_m
+    obs, _ = b.shape_at(x_obs, p_b.track_offset_m, p_b.rail_height_m)
     obs = np.ascontiguousarray(obs)
     n_track = n_hi // every + 1
     sums = np.zeros((4, n_track))
     state = np.zeros((3, b.n_modes))
     state[2] = -b.gamma * ag[0]
+    gload = np.zeros((0, 1))
+    if motions is not None:
+        # the lateral modes' load from every support, and the kernel's ground the ground under
+        # the observation point (so that it adds the pseudo-static part there)
+        ground = _support_ground(motions, m, n_hi + 1, dt, pga_g)
+        assert b.support_gamma is not None  # build_bridge sets it
+        gload = np.ascontiguousarray(ground[0].T @ b.support_gamma.T)
+        ag, vg, dg = (
+            np.ascontiguousarray(b.pseudo_static_lateral(ground[k], np.asarray(x_obs)))
+            for k in range(3)
+        )
+        state[2, : b.n_lat_modes] = -gload[0]
     kernel = (
         integrator.bridge_alone_kernel_numba
         if sol.kernel == "numba"
@@ -82,14 +117,15 @@ def bridge_alone_response(
     kernel(
         n_hi, dt, sol.theta, ag, vg, dg, b.omega_rps, b.zeta, b.gamma,
         np.ascontiguousarray(np.flatnonzero(obs), dtype=np.int64), state, obs, 0, 0, every,
-        sums[0], sums[1], sums[2], sums[3], np.zeros((0, 1)),
+        sums[0], sums[1], sums[2], sums[3], gload,
     )  # fmt: skip
-    out = sums[:3] / np.where(sums[3] > 0, sums[3], 1.0)
-    ground = box_average(np.vstack([ag, vg, dg]), every, n_track)
+    skip = n_lo // every  # track samples before the record's first
+    out = (sums[:3] / np.where(sums[3] > 0, sums[3], 1.0))[:, skip:]
+    ground_track = box_average(np.vstack([ag, vg, dg]), every, n_track)[:, skip:]
     vertical: dict[str, NDArray[np.float64]] = {}
     if vertical_accel_g is not None:
         agv = np.zeros(n_hi + 1)
-        agv[: n_rec + 1] = np.interp(
+        agv[n_lo : n_lo + n_rec + 1] = np.interp(
             np.arange(n_rec + 1),
             np.arange(acc.size) * m,
             vertical_samples(vertical_accel_g, acc.size) * (pga_g / pga) * G_MPS2,
@@ -102,9 +138,9 @@ def bridge_alone_response(
             if sol.kernel == "numba"
             else twin.modal_ground_history_numpy
         )(dt, sol.theta, agv, b.omega_rps[kv], b.zeta[kv], b.vertical_participation(), hist)
-        shape = span_vertical_shape(b, (b.n_spans // 2 + 0.5) * b.span_m)
+        shape = span_vertical_shape(b, x_obs)
         girder = np.stack([hist[r] @ shape for r in (2, 1, 0)])
-        vb = box_average(np.vstack([girder, agv, vgv, dgv]), every, n_track)
+        vb = box_average(np.vstack([girder, agv, vgv, dgv]), every, n_track)[:, skip:]
         vertical = {
             "vertical_accel_mps2": np.ascontiguousarray(vb[0] + vb[3]),
             "vertical_velocity_mps": np.ascontiguousarray(vb[1] + vb[4]),
@@ -120,9 +156,26 @@ def bridge_alone_response(
         dt_s=record_dt_s / r,
         window_s=(0.0, 0.0),
         coupled_s=(0.0, 0.0),
-        tail_s=(n_hi - n_rec) * dt,
-        ground_accel_mps2=np.ascontiguousarray(ground[0]),
-        ground_velocity_mps=np.ascontiguousarray(ground[1]),
-        ground_displacement_m=np.ascontiguousarray(ground[2]),
+        tail_s=n_tail * dt,
+        ground_accel_mps2=np.ascontiguousarray(ground_track[0]),
+        ground_velocity_mps=np.ascontiguousarray(ground_track[1]),
+        ground_displacement_m=np.ascontiguousarray(ground_track[2]),
         **vertical,
     )
+
+
+def _support_ground(
+    motions: SupportMotions, steps_per_sample: int, n_grid: int, step_s: float, scale: float
+) -> NDArray[np.float64]:
+    """Every support's ground acceleration, velocity and displacement on the step grid (step 0
+    at the motions' first sample, ``steps_per_sample`` steps per sample), ``scale`` times the
+    motions: the acceleration linear between the samples and zero after them, its velocity and
+    displacement exact from rest, as a case builds them (``PreparedCase._spatial_setup``):
+    (3, n_supports, n_grid)."""
+    steps = np.arange(motions.accel.shape[1]) * steps_per_sample
+    out = np.empty((3, motions.accel.shape[0], n_grid))
+    for i, a in enumerate(motions.accel):
+        a_i = np.interp(np.arange(n_grid), steps, a * scale, left=0.0, right=0.0)
+        v_i, d_i = ground_velocity_displacement(a_i, step_s)
+        out[:, i] = a_i, v_i, d_i
+    return out

@@ -235,3 +235,33 @@ def test_the_wheel_forces_do_not_depend_on_the_frame_the_train_is_carried_in(rec
     assert frames < 0.75 * abs(qp[(5e-4, frame)] - qp[(5e-4, None)])
     # ... and differ by far less than the step's own effect on the result
     assert frames < 0.05 * abs(qp[(5e-4, None)] - qp[(2.5e-4, None)])
+
+
+def test_the_cases_ground_is_the_bridge_alones_to_the_tail(record):
+    """The ground under the observation point of a case's whole-record track record, and its
+    absolute motion before the coupled run, against ``bridge_alone_response`` with the same
+    per-support input — on a record cut where it is still shaking (its last sample far from
+    zero) and of odd length (its motions padded), where the train's frame, the modal loads and
+    the observation point's ground must end the record's last sample alike. Measured 3e-13 of
+    the peak (the ground) and 1e-11 (the absolute motion before the coupled run); with the
+    record's grid ending its last sample otherwise than the supports' motions, the ground
+    displacement drifted by 7.5 % of its peak over the tail."""
+    from railquake_cli.model.bridge_alone import bridge_alone_response
+
+    a, dt = record
+    cut = a[:1201]
+    assert abs(cut[-1]) > 0.05 * np.max(np.abs(cut))
+    p = _params()
+    sp = SpatialInput(500.0, "with_train")
+    case = prepare_case(p, cut, dt, 300.0, 0.9, (4.0, 8.0), spatial=sp)
+    pga = 0.2
+    tr = case.track_record(case.run(pga, stop_on_exceed=False))
+    alone = bridge_alone_response(p, cut, dt, 0.9, pga, case.bridge.n_spans, spatial=sp)
+    n = min(tr.ground_accel_mps2.size, alone.ground_accel_mps2.size)
+    assert n > cut.size
+    for k in ("ground_accel_mps2", "ground_velocity_mps", "ground_displacement_m"):
+        x, y = getattr(tr, k)[:n], getattr(alone, k)[:n]
+        assert np.max(np.abs(x - y)) < 1e-10 * np.max(np.abs(y)), k
+    before = int(case.coupled_s[0] / tr.dt_s) - 1
+    x, y = tr.accel_mps2[:before], alone.accel_mps2[:before]
+    assert np.max(np.abs(x - y)) < 1e-9 * np.max(np.abs(y))

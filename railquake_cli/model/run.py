@@ -563,6 +563,13 @@ class PreparedCase:
             np.vstack([0.5 * (ground[s_obs][r] + ground[s_obs + 1][r]) for r in range(3)])
         )
         self._ref_ground_all = np.ascontiguousarray(np.vstack(ground[ref]))
+        # the train's frame is the reference support's ground as the supports' motions give it
+        # (the record's grid ends its last sample as they do, so that the frame, the
+        # observation point's ground and the modal loads agree after the record too)
+        self._ground_unit = self._ref_ground_all
+        self._ag_unit = np.ascontiguousarray(self._ref_ground_all[0, sl])
+        self._vg_unit = np.ascontiguousarray(self._ref_ground_all[1, sl])
+        self._dg_unit = np.ascontiguousarray(self._ref_ground_all[2, sl])
         self.support_motions = motions
 
     def ground_accel_mps2(self, pga_g: float) -> NDArray[np.float64]:

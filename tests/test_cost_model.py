@@ -214,3 +214,27 @@ def test_known_gaps_stay_outside_25_percent(name):
     m = next(x for x in MEASURED if x.name == name)
     ratio = predict(m).wall_hours * 60.0 / m.wall_min
     assert abs(ratio - 1) <= TOLERANCE, ratio
+
+
+@pytest.mark.parametrize(
+    ("velocity", "direction"),
+    [(500.0, "with_train"), (500.0, "against_train"), (250.0, "with_train")],
+)
+def test_run_shape_under_a_travelling_wave_is_what_the_case_integrates(velocity, direction):
+    """With the criterion window following the train the run's steps and bridge follow it too
+    (the window is longer with the wave, shorter against it), as ``prepare_case`` sets them up."""
+    from railquake_cli.model.params import ModelParams, TrainParams
+    from railquake_cli.model.run import prepare_case
+    from railquake_cli.model.spatial_input import SpatialInput
+
+    params = ModelParams(train=TrainParams(cars=2))
+    dt_record = 0.01
+    n = int(round(30.0 / dt_record)) + 1
+    accel = 0.1 * np.sin(np.arange(n) * dt_record * 2 * np.pi * 1.3)
+    sp = SpatialInput(velocity, direction)
+    case = prepare_case(params, accel, dt_record, 350.0, 0.7, (8.0, 18.0), tail_s=0.0, spatial=sp)
+    shape = run_shape(params, dt_record, (8.0, 18.0), 350.0, spatial=sp, duration_s=30.0)
+    assert shape.steps == case.n_steps
+    assert shape.spans == case.bridge.n_spans
+    plain = run_shape(params, dt_record, (8.0, 18.0), 350.0)
+    assert (shape.steps > plain.steps) is (direction == "with_train")

@@ -219,6 +219,64 @@ def check_positive(name: str, value: float) -> None:
         raise ParameterError(f"{name} = {value!r}: must be a finite number > 0")
 
 
+def spans_for_window(
+    params: ModelParams,
+    record_dt_s: float,
+    window_s: tuple[float, float],
+    speed_kmh: float,
+    entry_offset_m: float = 0.0,
+) -> int:
+    """The spans a case needs: the train, the distance it travels over the pre-roll and the
+    criterion window (both whole record samples), and ``bridge.end_spans`` spare spans at each
+    end (what :class:`PreparedCase` builds unless ``bridge.n_spans`` is given)."""
+    _, m = samples_and_steps(record_dt_s, params.solver.dt_s)
+    n_pre = int(math.ceil(params.solver.preroll_s / record_dt_s - 1e-9))
+    i0 = int(round(window_s[0] / record_dt_s))
+    i1 = int(round(window_s[1] / record_dt_s))
+    steps = (n_pre + i1 - i0) * m
+    travel = speed_kmh / 3.6 * steps * (record_dt_s / m)  # as the case's steps × its step
+    return spans_needed(params.bridge, params.train.train_length_m + travel + entry_offset_m)
+
+
+def coupled_window(
+    params: ModelParams,
+    record_dt_s: float,
+    duration_s: float,
+    window_s: tuple[float, float],
+    speed_kmh: float,
+    entry_offset_m: float = 0.0,
+    spatial: SpatialInput | None = None,
+) -> tuple[float, float]:
+    """The criterion window a case evaluates [s of record time]: the study's ``window_s``, or
+    under a travelling wave whose window follows the train the times at which the train meets
+    it (:func:`~railquake_cli.model.spatial_input.window_met_by_train`, clipped to the record;
+    docs/model.md)."""
+    t0, t1 = float(window_s[0]), float(window_s[1])
+    if spatial is None or not spatial.follows_train:
+        return (t0, t1)
+    assert spatial.apparent_velocity_mps is not None
+    p_b = params.bridge
+    n_pre = int(math.ceil(params.solver.preroll_s / record_dt_s - 1e-9))
+
+    def reference_x(a: float, b: float) -> float:
+        n = p_b.n_spans
+        if n is None:
+            n = spans_for_window(params, record_dt_s, (a, b), speed_kmh, entry_offset_m)
+        return SpatialInput.reference_support(n) * p_b.span_m
+
+    a, b = window_met_by_train(
+        (t0, t1),
+        speed_mps=speed_kmh / 3.6,
+        preroll_s=n_pre * record_dt_s,
+        train_length_m=params.train.train_length_m,
+        start_x_m=p_b.end_spans * p_b.span_m + entry_offset_m,
+        reference_x_for=reference_x,
+        apparent_velocity_mps=spatial.apparent_velocity_mps,
+        direction=spatial.wave_direction,
+    )
+    return (max(a, 0.0), min(b, duration_s))
+
+
 class PreparedCase:
     """A case (record, speed, T1, window) ready to run at any PGA."""
 
@@ -284,34 +342,9 @@ class PreparedCase:
         self.ramp_steps = max(1, self.preroll_steps // 2)
         train = params.train
         p_b = params.bridge
-
-        def spans_for(a: float, b: float) -> int:
-            # the bridge: long enough for the train and the distance it travels
-            steps = (
-                self.preroll_steps + (int(round(b / record_dt_s)) - int(round(a / record_dt_s))) * m
-            )
-            travel = self.speed_mps * steps * self.dt_s
-            return spans_needed(p_b, train.train_length_m + travel + entry_offset_m)
-
-        if spatial is not None and spatial.follows_train:
-            # the window as the train meets the travelling motion (docs/model.md)
-            assert spatial.apparent_velocity_mps is not None
-            t0, t1 = window_met_by_train(
-                (t0, t1),
-                speed_mps=self.speed_mps,
-                preroll_s=n_pre * record_dt_s,
-                train_length_m=train.train_length_m,
-                start_x_m=p_b.end_spans * p_b.span_m + entry_offset_m,
-                reference_x_for=lambda a, b: (
-                    SpatialInput.reference_support(
-                        p_b.n_spans if p_b.n_spans is not None else spans_for(a, b)
-                    )
-                    * p_b.span_m
-                ),
-                apparent_velocity_mps=spatial.apparent_velocity_mps,
-                direction=spatial.wave_direction,
-            )
-            t0, t1 = max(t0, 0.0), min(t1, duration)
+        t0, t1 = coupled_window(
+            params, record_dt_s, duration, (t0, t1), self.speed_kmh, entry_offset_m, spatial
+        )
         self.window_s = (t0, t1)
         i0 = int(round(t0 / record_dt_s))
         i1 = int(round(t1 / record_dt_s))
@@ -323,7 +356,7 @@ class PreparedCase:
         if pga <= 0:
             raise ParameterError("record: all samples are zero, it cannot be scaled to a PGA")
         self.record_pga_g = pga
-        n_needed = spans_for(t0, t1)
+        n_needed = spans_for_window(params, record_dt_s, (t0, t1), self.speed_kmh, entry_offset_m)
         n_spans = p_b.n_spans if p_b.n_spans is not None else n_needed
         if n_spans < n_needed:
             raise ParameterError(

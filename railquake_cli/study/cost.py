@@ -76,23 +76,28 @@ def run_shape(
     window_s: tuple[float, float],
     speed_kmh: float,
     entry_offset_m: float = 0.0,
+    spatial: Any = None,
+    duration_s: float = math.inf,
 ) -> RunShape:
     """The steps and the bridge of a run of ``params`` (``ModelParams``) over the criterion
-    window ``window_s`` of a record sampled at ``record_dt_s`` at ``speed_kmh``: the same
-    arithmetic as ``model.run.PreparedCase`` (the step a whole fraction of the record's
-    interval and of the track output's, the pre-roll whole record samples)."""
-    from railquake_cli.model.bridge import spans_needed
+    window ``window_s`` of a record sampled at ``record_dt_s`` (``duration_s`` long) at
+    ``speed_kmh``: the same arithmetic as ``model.run.PreparedCase`` (the step a whole fraction
+    of the record's interval and of the track output's, the pre-roll whole record samples; under
+    a travelling wave ``spatial`` the window the train meets, ``model.run.coupled_window``)."""
+    from railquake_cli.model.run import coupled_window, spans_for_window
     from railquake_cli.model.track_record import samples_and_steps
 
     sol, bridge, train = params.solver, params.bridge, params.train
+    window_s = coupled_window(
+        params, record_dt_s, duration_s, window_s, speed_kmh, entry_offset_m, spatial
+    )
     _, m = samples_and_steps(record_dt_s, sol.dt_s)
     dt = record_dt_s / m
     i0 = int(round(window_s[0] / record_dt_s))
     i1 = int(round(window_s[1] / record_dt_s))
     n_pre = int(math.ceil(sol.preroll_s / record_dt_s - 1e-9))
     steps = (n_pre + i1 - i0) * m
-    travel = speed_kmh / 3.6 * steps * dt
-    needed = spans_needed(bridge, train.train_length_m + travel + entry_offset_m)
+    needed = spans_for_window(params, record_dt_s, window_s, speed_kmh, entry_offset_m)
     spans = bridge.n_spans if bridge.n_spans is not None else needed
     lateral = (spans - 1) + spans * bridge.modes_lateral
     return RunShape(
@@ -382,7 +387,14 @@ def case_inputs_from_tasks(
             CaseInput(
                 index=idx,
                 speed_kmh=float(t.speed_kmh),
-                shape=run_shape(t.params, float(t.dt_s), tuple(t.window_s), float(t.speed_kmh)),
+                shape=run_shape(
+                    t.params,
+                    float(t.dt_s),
+                    tuple(t.window_s),
+                    float(t.speed_kmh),
+                    spatial=t.spatial,
+                    duration_s=(len(t.accel_g) - 1) * float(t.dt_s),
+                ),
                 runs=mix,
                 realizations=int(t.realizations),
                 safe_share=safe_share(t),
@@ -462,6 +474,12 @@ def case_inputs_from_stored(
     from railquake_cli.study.plan import search_settings
 
     mix = expected_runs(search_settings(study), cal)
+    spatial = None
+    sp = study.config.ground.spatial
+    if sp.apparent_velocity_mps is not None:
+        from railquake_cli.model.spatial_input import SpatialInput
+
+        spatial = SpatialInput(sp.apparent_velocity_mps, sp.wave_direction, window=sp.window)
     if study.config.search.method != "bisection":
         mix = RunMix(mix.safe, mix.unsafe, mix.maximum, stop_unsafe=False)
     k = int(study.config.search.realizations)
@@ -471,7 +489,14 @@ def case_inputs_from_stored(
         window, ok = stored_window(study.config.window, float(meta.dt_s), int(meta.npts))
         exact = exact and ok
         for j, v in enumerate(speeds_kmh):
-            shape = run_shape(study.params, float(meta.dt_s), window, float(v))
+            shape = run_shape(
+                study.params,
+                float(meta.dt_s),
+                window,
+                float(v),
+                spatial=spatial,
+                duration_s=(int(meta.npts) - 1) * float(meta.dt_s),
+            )
             for kk in range(int(n_periods)):
                 out.append(CaseInput((i, j, kk), float(v), shape, mix, k))
     return out, exact

@@ -27,6 +27,7 @@ from railquake_cli.model.track_record import (
     box_average,
     ground_velocity_displacement,
     samples_and_steps,
+    vertical_fields,
 )
 
 
@@ -141,14 +142,7 @@ def bridge_alone_response(
         shape = span_vertical_shape(b, x_obs)
         girder = np.stack([hist[r] @ shape for r in (2, 1, 0)])
         vb = box_average(np.vstack([girder, agv, vgv, dgv]), every, n_track)[:, skip:]
-        vertical = {
-            "vertical_accel_mps2": np.ascontiguousarray(vb[0] + vb[3]),
-            "vertical_velocity_mps": np.ascontiguousarray(vb[1] + vb[4]),
-            "vertical_displacement_m": np.ascontiguousarray(vb[2] + vb[5]),
-            "ground_vertical_accel_mps2": np.ascontiguousarray(vb[3]),
-            "ground_vertical_velocity_mps": np.ascontiguousarray(vb[4]),
-            "ground_vertical_displacement_m": np.ascontiguousarray(vb[5]),
-        }
+        vertical = vertical_fields(vb[:3] + vb[3:6], vb[3:6])
     return TrackRecord(
         accel_mps2=np.ascontiguousarray(out[0]),
         velocity_mps=np.ascontiguousarray(out[1]),

@@ -57,6 +57,7 @@ from railquake_cli.model.track_record import (
     box_average,
     ground_velocity_displacement,
     samples_and_steps,
+    vertical_fields,
 )
 
 DEFAULT_TAIL_S = 8.0
@@ -741,14 +742,7 @@ class PreparedCase:
                 )  # fmt: skip
             train_v = sums_v[:3, self._track_skip :] / np.where(w > 0, w, 1.0)
             vunit = self._vertical_track_unit()[:, self._track_skip :] * run.pga_g
-            vertical = {
-                "vertical_accel_mps2": np.ascontiguousarray(train_v[0] + vunit[0] + vunit[3]),
-                "vertical_velocity_mps": np.ascontiguousarray(train_v[1] + vunit[1] + vunit[4]),
-                "vertical_displacement_m": np.ascontiguousarray(train_v[2] + vunit[2] + vunit[5]),
-                "ground_vertical_accel_mps2": np.ascontiguousarray(vunit[3]),
-                "ground_vertical_velocity_mps": np.ascontiguousarray(vunit[4]),
-                "ground_vertical_displacement_m": np.ascontiguousarray(vunit[5]),
-            }
+            vertical = vertical_fields(train_v + vunit[:3] + vunit[3:6], vunit[3:6])
         return TrackRecord(
             accel_mps2=np.ascontiguousarray(out[0]),
             velocity_mps=np.ascontiguousarray(out[1]),

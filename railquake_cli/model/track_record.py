@@ -126,3 +126,16 @@ def ground_velocity_displacement(
         v[1:] = np.cumsum(0.5 * dt_s * (a[1:] + a[:-1]))
         d[1:] = np.cumsum(dt_s * v[:-1] + dt_s * dt_s / 6.0 * (2.0 * a[:-1] + a[1:]))
     return v, d
+
+
+def vertical_fields(
+    total: NDArray[np.float64], ground: NDArray[np.float64]
+) -> dict[str, NDArray[np.float64]]:
+    """A :class:`TrackRecord`'s vertical fields from the track's absolute vertical motion and
+    the ground's (rows acceleration, velocity, displacement)."""
+    names = ("accel_mps2", "velocity_mps", "displacement_m")
+    out = {f"vertical_{n}": np.ascontiguousarray(total[r]) for r, n in enumerate(names)}
+    out.update(
+        {f"ground_vertical_{n}": np.ascontiguousarray(ground[r]) for r, n in enumerate(names)}
+    )
+    return out

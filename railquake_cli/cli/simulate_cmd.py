@@ -77,7 +77,9 @@ def simulate(
     """One train–bridge–earthquake run: the record scaled to PGA, the train at SPEED on a
     bridge of period T1. The criterion window defaults to the whole record (or the study's
     window settings when STUDY.yaml is given); --window-start / --duration set it in record
-    time (--duration alone: that long from the window's default start).
+    time (--duration alone: that long from the window's default start). With STUDY.yaml its
+    ground.spatial input moves the supports (a travelling wave, whose window then follows the
+    train; a coherency model; or, for one of its records, the given support records).
 
     \b
     Example:
@@ -143,6 +145,7 @@ def simulate(
         "record": meta["record"],
         "vertical": meta["vertical"],
         "vertical_pga_g": meta["vertical_pga_g"],
+        "ground_spatial": meta["ground_spatial"],
         "speed_kmh": speed_kmh,
         "period_s": period_s,
         "pga_g": pga_g,

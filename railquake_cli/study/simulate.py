@@ -48,6 +48,7 @@ def simulate_one(
     params = ModelParams()
     window_cfg = None
     base_dir = None
+    spatial_cfg = None
     if study_path:
         from railquake_cli.study.config import load_study
 
@@ -55,6 +56,8 @@ def simulate_one(
         params = study.params
         window_cfg = study.config.window
         base_dir = str(study.path.parent)
+        if not study.config.ground.spatial.uniform:
+            spatial_cfg = study.config.ground.spatial
     if cars is not None:
         params = dataclasses.replace(params, train=params.train.with_overrides({"cars": cars}))
     if kernel is not None:
@@ -67,6 +70,7 @@ def simulate_one(
         )
     rec = None
     vertical = None
+    support_files = None
     if study_path and "/" not in record_name and not record_name.lower().endswith(".at2"):
         # a bare ID: one of the study's own records
         resolved = load_study(study_path)
@@ -78,6 +82,7 @@ def simulate_one(
                 rec = src.load(record_name)
                 if vertical_name is None and r.vertical_id is not None:
                     vertical = src.load(r.vertical_id)
+                support_files = r.support_files
                 break
         if rec is None:
             ids = ", ".join(r.meta.id for r in resolved.records[:8])
@@ -124,6 +129,31 @@ def simulate_one(
         raise ParameterError(
             f"window: ends at {t1:.3f} s, after the end of record {rec.meta.id} ({total:.3f} s)"
         )
+    spatial = None
+    supports = None
+    if spatial_cfg is not None:
+        from railquake_cli.model.spatial_input import SpatialInput
+
+        given = spatial_cfg.support_records is not None
+        if given:
+            if support_files is None:
+                raise ParameterError(
+                    f"--record {record_name}: {study_path} gives its supports' motions "
+                    "(ground.spatial.support_records); expected the ID of one of its records"
+                )
+            from railquake_cli.study.ground import support_accelerations
+
+            supports = support_accelerations(
+                rec, support_files, SpatialInput.reference_support(len(support_files) - 1), where
+            )
+        spatial = SpatialInput(
+            spatial_cfg.apparent_velocity_mps,
+            spatial_cfg.wave_direction,
+            spatial_cfg.coherency,
+            spatial_cfg.seed,
+            window=spatial_cfg.window,
+            given=given,
+        )
     case = prepare_case(
         params,
         acc,
@@ -132,7 +162,10 @@ def simulate_one(
         period_s,
         (t0, t1),
         vertical_accel_g=None if vertical is None else np.asarray(vertical.accel_g, dtype=float),
+        spatial=spatial,
+        support_accel_g=supports,
     )
+    t0, t1 = case.window_s
     result = case.run(pga_g, stop_on_exceed=stop_on_exceed, histories=histories)
     meta = {
         "record": f"{rec.meta.source}/{rec.meta.id}",
@@ -146,6 +179,7 @@ def simulate_one(
         "vertical_pga_g": (
             None if vertical is None else float(pga_g * vertical.pga_g / max(rec.pga_g, 1e-300))
         ),
+        "ground_spatial": None if spatial_cfg is None else spatial_cfg.model_dump(mode="json"),
     }
     return case, result, meta
 

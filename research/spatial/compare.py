@@ -4,6 +4,9 @@ against the uniform input, case by case.
 Reads the exports docs/spatial/<name>/cases.csv (and, for the rankings, out/spatial/<name>.h5
 through `rq rank --json` when they are here; otherwise the rankings already in
 comparison.json are kept). Writes docs/spatial/comparison.json and docs/spatial/limit-ratio.png.
+With the first study's exports under docs/spatial/reference-window/ (the criterion window at
+the reference support) it also gives each input's window effect: the limits with the window
+that follows the train against those.
 
 Per case: the limit ratio limit(variant) / limit(uniform) of the cases with a limit state under
 both; per variant, period and speed the median with a 90 % bootstrap interval that resamples
@@ -36,8 +39,16 @@ def recording(record_id: str) -> str:
     return record_id.rsplit("_", 1)[0]
 
 
-def compare(variant: str, rng: np.random.Generator) -> dict[str, Any]:
-    base, var = read_cases(DOCS / "uniform"), read_cases(DOCS / variant)
+def compare(
+    variant: str,
+    rng: np.random.Generator,
+    base_dir: Path | None = None,
+    var_dir: Path | None = None,
+) -> dict[str, Any]:
+    """The variant's cases against the uniform input's (or ``var_dir``'s against
+    ``base_dir``'s)."""
+    base = read_cases(base_dir if base_dir is not None else DOCS / "uniform")
+    var = read_cases(var_dir if var_dir is not None else DOCS / variant)
     rows: list[dict[str, Any]] = []
     for key in sorted(set(base) & set(var)):
         a, b = base[key], var[key]
@@ -112,6 +123,22 @@ def main() -> None:
             f"{s['share_lower']:.2f}",
             file=sys.stderr,
         )
+    # the window's effect: the window that follows the train against the reference support's
+    out["window_effect"] = {
+        "what": "limit(window met by the train) / limit(the record's window at the reference "
+        "support), per case, same input",
+    }
+    for variant in VARIANTS:
+        a, b = DOCS / "reference-window" / variant, DOCS / variant
+        if (a / "cases.csv").exists() and (b / "cases.csv").exists():
+            res = compare(variant, rng, base_dir=a, var_dir=b)
+            out["window_effect"][variant] = res["summary"]
+            s = res["summary"]["all"]
+            print(
+                f"{variant:>8} window: median {s['median_ratio']:.3f} "
+                f"[{s['median_ratio_ci90'][0]:.3f}, {s['median_ratio_ci90'][1]:.3f}]",
+                file=sys.stderr,
+            )
     (DOCS / "comparison.json").write_text(json.dumps(out, indent=1) + "\n", encoding="utf-8")
     figure(out)
 

@@ -12,16 +12,14 @@ from numpy.typing import NDArray
 from railquake_cli import G_MPS2
 from railquake_cli.errors import ParameterError
 from railquake_cli.model import integrator, twin
-from railquake_cli.model.params import ModelParams
-from railquake_cli.model.run import (
-    DEFAULT_TAIL_S,
-    bridge_cached,
-    check_positive,
-    one_blas_thread,
+from railquake_cli.model.ground_input import (
     span_vertical_shape,
+    support_grounds,
     vertical_samples,
 )
-from railquake_cli.model.spatial_input import SpatialInput, SupportMotions
+from railquake_cli.model.params import ModelParams
+from railquake_cli.model.run import DEFAULT_TAIL_S, bridge_cached, check_positive, one_blas_thread
+from railquake_cli.model.spatial_input import SpatialInput
 from railquake_cli.model.track_record import (
     TrackRecord,
     box_average,
@@ -102,7 +100,7 @@ def bridge_alone_response(
     if motions is not None:
         # the lateral modes' load from every support, and the kernel's ground the ground under
         # the observation point (so that it adds the pseudo-static part there)
-        ground = _support_ground(motions, m, n_hi + 1, dt, pga_g)
+        ground = support_grounds(motions, m, n_hi + 1, dt, scale=pga_g)
         assert b.support_gamma is not None  # build_bridge sets it
         gload = np.ascontiguousarray(ground[0].T @ b.support_gamma.T)
         ag, vg, dg = (
@@ -156,20 +154,3 @@ def bridge_alone_response(
         ground_displacement_m=np.ascontiguousarray(ground_track[2]),
         **vertical,
     )
-
-
-def _support_ground(
-    motions: SupportMotions, steps_per_sample: int, n_grid: int, step_s: float, scale: float
-) -> NDArray[np.float64]:
-    """Every support's ground acceleration, velocity and displacement on the step grid (step 0
-    at the motions' first sample, ``steps_per_sample`` steps per sample), ``scale`` times the
-    motions: the acceleration linear between the samples and zero after them, its velocity and
-    displacement exact from rest, as a case builds them (``PreparedCase._spatial_setup``):
-    (3, n_supports, n_grid)."""
-    steps = np.arange(motions.accel.shape[1]) * steps_per_sample
-    out = np.empty((3, motions.accel.shape[0], n_grid))
-    for i, a in enumerate(motions.accel):
-        a_i = np.interp(np.arange(n_grid), steps, a * scale, left=0.0, right=0.0)
-        v_i, d_i = ground_velocity_displacement(a_i, step_s)
-        out[:, i] = a_i, v_i, d_i
-    return out

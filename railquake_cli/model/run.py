@@ -43,15 +43,18 @@ from numpy.typing import NDArray
 from railquake_cli import G_MPS2
 from railquake_cli.errors import ParameterError, RunDiverged
 from railquake_cli.model import integrator, twin
-from railquake_cli.model.bridge import BridgeModel, build_bridge, spans_needed
+from railquake_cli.model.bridge import BridgeModel, build_bridge
 from railquake_cli.model.contact import contact_vector
+from railquake_cli.model.ground_input import (
+    coupled_window,
+    span_vertical_shape,
+    spans_for_window,
+    spatial_ground,
+    vertical_samples,
+)
 from railquake_cli.model.params import ModelParams
 from railquake_cli.model.safe_stop import SafeRunStop, earliest_stop_s
-from railquake_cli.model.spatial_input import (
-    SpatialInput,
-    given_support_motions,
-    window_met_by_train,
-)
+from railquake_cli.model.spatial_input import SpatialInput, given_support_motions
 from railquake_cli.model.track_record import (
     TrackRecord,
     box_average,
@@ -191,91 +194,9 @@ def _maxwell_arguments(car) -> tuple[Any, Any, Any, Any, Any, Any, Any]:
     return (*integrator.maxwell_csr(rows), *law_arrays([el.damper for el in car.maxwell]))
 
 
-def vertical_samples(vertical_accel_g: NDArray[np.float64], n: int) -> NDArray[np.float64]:
-    """The vertical component on the horizontal's ``n`` samples (the same recording, the same
-    step): cut to them or padded with zeros after its end (PEER's components of one recording
-    may differ by a few samples)."""
-    av = np.asarray(vertical_accel_g, dtype=np.float64)
-    if av.ndim != 1 or av.size < 2 or not np.all(np.isfinite(av)):
-        raise ParameterError(
-            "vertical record: the acceleration must be a finite 1-D array of >= 2 samples"
-        )
-    out = np.zeros(n)
-    k = min(n, av.size)
-    out[:k] = av[:k]
-    return out
-
-
-def span_vertical_shape(b: BridgeModel, x_m: float) -> NDArray[np.float64]:
-    """The vertical sine modes' shapes sin(nπξ)·scale at x on its span: what the girders'
-    ground-driven vertical modal response (the same on every span) gives there."""
-    s = min(int(x_m // b.span_m), b.n_spans - 1)
-    xi = x_m / b.span_m - s
-    n = np.arange(1, b.n_vert + 1)
-    return np.sin(n * math.pi * xi) * b.vert_scale
-
-
 def check_positive(name: str, value: float) -> None:
     if not (isinstance(value, (int, float, np.floating)) and math.isfinite(value) and value > 0):
         raise ParameterError(f"{name} = {value!r}: must be a finite number > 0")
-
-
-def spans_for_window(
-    params: ModelParams,
-    record_dt_s: float,
-    window_s: tuple[float, float],
-    speed_kmh: float,
-    entry_offset_m: float = 0.0,
-) -> int:
-    """The spans a case needs: the train, the distance it travels over the pre-roll and the
-    criterion window (both whole record samples), and ``bridge.end_spans`` spare spans at each
-    end (what :class:`PreparedCase` builds unless ``bridge.n_spans`` is given)."""
-    _, m = samples_and_steps(record_dt_s, params.solver.dt_s)
-    n_pre = int(math.ceil(params.solver.preroll_s / record_dt_s - 1e-9))
-    i0 = int(round(window_s[0] / record_dt_s))
-    i1 = int(round(window_s[1] / record_dt_s))
-    steps = (n_pre + i1 - i0) * m
-    travel = speed_kmh / 3.6 * steps * (record_dt_s / m)  # as the case's steps × its step
-    return spans_needed(params.bridge, params.train.train_length_m + travel + entry_offset_m)
-
-
-def coupled_window(
-    params: ModelParams,
-    record_dt_s: float,
-    duration_s: float,
-    window_s: tuple[float, float],
-    speed_kmh: float,
-    entry_offset_m: float = 0.0,
-    spatial: SpatialInput | None = None,
-) -> tuple[float, float]:
-    """The criterion window a case evaluates [s of record time]: the study's ``window_s``, or
-    under a travelling wave whose window follows the train the times at which the train meets
-    it (:func:`~railquake_cli.model.spatial_input.window_met_by_train`, clipped to the record;
-    docs/model.md)."""
-    t0, t1 = float(window_s[0]), float(window_s[1])
-    if spatial is None or not spatial.follows_train:
-        return (t0, t1)
-    assert spatial.apparent_velocity_mps is not None
-    p_b = params.bridge
-    n_pre = int(math.ceil(params.solver.preroll_s / record_dt_s - 1e-9))
-
-    def reference_x(a: float, b: float) -> float:
-        n = p_b.n_spans
-        if n is None:
-            n = spans_for_window(params, record_dt_s, (a, b), speed_kmh, entry_offset_m)
-        return SpatialInput.reference_support(n) * p_b.span_m
-
-    a, b = window_met_by_train(
-        (t0, t1),
-        speed_mps=speed_kmh / 3.6,
-        preroll_s=n_pre * record_dt_s,
-        train_length_m=params.train.train_length_m,
-        start_x_m=p_b.end_spans * p_b.span_m + entry_offset_m,
-        reference_x_for=reference_x,
-        apparent_velocity_mps=spatial.apparent_velocity_mps,
-        direction=spatial.wave_direction,
-    )
-    return (max(a, 0.0), min(b, duration_s))
 
 
 class PreparedCase:
@@ -568,42 +489,18 @@ class PreparedCase:
         pseudo-static part in the train's frame, which moves with the reference ground), and the
         ground under the observation point (``_obs_ground_all``: its span's two supports,
         interpolated)."""
-        b = self.bridge
-        n_grid = n_hi - n_lo + 1
-        steps = (np.arange(motions.accel.shape[1]) - lead) * m - n_lo
-        gam = b.support_gamma
-        assert gam is not None  # build_bridge sets it
-        sl = slice(n_c - n_lo, n_c - n_lo + self.n_steps + 1)
-        ref = motions.reference
-        ground = []
-        a_all = np.empty((n_grid, motions.accel.shape[0]))
-        for i in range(motions.accel.shape[0]):
-            a_i = np.interp(np.arange(n_grid), steps, motions.accel[i], left=0.0, right=0.0)
-            v_i, d_i = ground_velocity_displacement(a_i, self.dt_s)
-            a_all[:, i] = a_i
-            ground.append((a_i, v_i, d_i))
-        gload = a_all @ gam.T
-        d_ref, v_ref = ground[ref][2], ground[ref][1]
-        self._sdisp_unit = np.ascontiguousarray(
-            np.stack([g[2][sl] - d_ref[sl] for g in ground], axis=1)
-        )
-        self._svel_unit = np.ascontiguousarray(
-            np.stack([g[1][sl] - v_ref[sl] for g in ground], axis=1)
-        )
-        self._gload_all = np.ascontiguousarray(gload)
-        self._gload_unit = np.ascontiguousarray(gload[sl])
-        s_obs = b.n_spans // 2
-        self._obs_ground_all = np.ascontiguousarray(
-            np.vstack([0.5 * (ground[s_obs][r] + ground[s_obs + 1][r]) for r in range(3)])
-        )
-        self._ref_ground_all = np.ascontiguousarray(np.vstack(ground[ref]))
+        g = spatial_ground(
+            motions, self.bridge, m, n_hi - n_lo + 1, self.dt_s, lead * m + n_lo,
+            slice(n_c - n_lo, n_c - n_lo + self.n_steps + 1),
+        )  # fmt: skip
+        self._sdisp_unit, self._svel_unit = g.support_disp, g.support_vel
+        self._gload_all, self._gload_unit = g.modal_load_all, g.modal_load
+        self._obs_ground_all, self._ref_ground_all = g.obs_ground_all, g.ref_ground_all
         # the train's frame is the reference support's ground as the supports' motions give it
         # (the record's grid ends its last sample as they do, so that the frame, the
         # observation point's ground and the modal loads agree after the record too)
-        self._ground_unit = self._ref_ground_all
-        self._ag_unit = np.ascontiguousarray(self._ref_ground_all[0, sl])
-        self._vg_unit = np.ascontiguousarray(self._ref_ground_all[1, sl])
-        self._dg_unit = np.ascontiguousarray(self._ref_ground_all[2, sl])
+        self._ground_unit = g.ref_ground_all
+        self._ag_unit, self._vg_unit, self._dg_unit = g.frame
         self.support_motions = motions
 
     def ground_accel_mps2(self, pga_g: float) -> NDArray[np.float64]:

@@ -84,7 +84,7 @@ def run_shape(
     ``speed_kmh``: the same arithmetic as ``model.run.PreparedCase`` (the step a whole fraction
     of the record's interval and of the track output's, the pre-roll whole record samples; under
     a travelling wave ``spatial`` the window the train meets, ``model.run.coupled_window``)."""
-    from railquake_cli.model.run import coupled_window, spans_for_window
+    from railquake_cli.model.ground_input import coupled_window, spans_for_window
     from railquake_cli.model.track_record import samples_and_steps
 
     sol, bridge, train = params.solver, params.bridge, params.train

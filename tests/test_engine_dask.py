@@ -54,7 +54,11 @@ def test_dask_needs_a_reachable_scheduler(tmp_path):
     with pytest.raises(InputError, match="needs --scheduler"):
         run_study(study, tmp_path / "a.h5", RunOptions(backend="dask"))
     assert not (tmp_path / "a.h5").exists()  # refused before anything is written
-    with pytest.raises(InputError, match="cannot reach the Dask scheduler"):
+    # a closed port is refused at once; on a loaded machine the connection attempt can outlast
+    # the 2 s instead: either way one clear line, before anything is written
+    with pytest.raises(
+        InputError, match="cannot reach the Dask scheduler|the Dask scheduler did not answer within"
+    ):
         run_study(
             study,
             tmp_path / "b.h5",

@@ -139,6 +139,15 @@ def main() -> None:
                 f"[{s['median_ratio_ci90'][0]:.3f}, {s['median_ratio_ci90'][1]:.3f}]",
                 file=sys.stderr,
             )
+    # the window check: against the train at 500 m/s over the whole record (no window)
+    whole = DOCS / "whole-record"
+    if (whole / "uniform" / "cases.csv").exists() and (whole / "against" / "cases.csv").exists():
+        res = compare("against", rng, base_dir=whole / "uniform", var_dir=whole / "against")
+        out["whole_record_check"] = {
+            "what": "limit(against the train, 500 m/s) / limit(uniform), the criterion over the "
+            "whole record (configs/spatial-whole-*.yaml)",
+            **res,
+        }
     (DOCS / "comparison.json").write_text(json.dumps(out, indent=1) + "\n", encoding="utf-8")
     figure(out)
 

@@ -31,6 +31,13 @@ ROOT = Path(__file__).resolve().parents[2]
 DOCS = ROOT / "docs" / "spatial"
 OUT = ROOT / "out" / "spatial"
 VARIANTS = ("v1000", "v500", "v250", "v500-hv", "v500-against")
+LABELS = {
+    "v1000": "with the train, 1000 m/s",
+    "v500": "with the train, 500 m/s",
+    "v250": "with the train, 250 m/s",
+    "v500-hv": "with the train, 500 m/s, incoherent (H–V 1986)",
+    "v500-against": "against the train, 500 m/s",
+}
 SEED = 2026
 
 
@@ -157,6 +164,7 @@ def figure(out: dict[str, Any]) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
 
     variants = list(out["variants"])
     if not variants:
@@ -176,15 +184,18 @@ def figure(out: dict[str, Any]) -> None:
                 s=8,
                 alpha=0.6,
                 color=f"C{j}",
-                label=variant if i == 0 else None,
+                label=LABELS.get(variant, variant) if i == 0 else None,
             )
             if vals:
                 ax.hlines(np.median(vals), x - 0.07, x + 0.07, color="k", lw=2)
     ax.axhline(1.0, color="0.5", lw=0.8, ls="--")
     ax.set_xticks(range(len(periods)), [f"T1 = {t:g} s" for t in periods])
-    ax.set_ylabel("limit / limit with uniform input")
-    ax.set_title("Spatially varying input: per-case limit ratios (bars: medians)")
+    ax.set_yscale("log")
+    ax.set_ylabel("limit / limit with uniform input (log scale)")
+    ax.set_title("Spatially varying input: per-case limit ratios, 250 and 350 km/h (bars: medians)")
     ax.legend(loc="upper right", fontsize=8)
+    ax.set_yticks([0.5, 0.7, 1.0, 1.5, 2.0, 3.0], ["0.5", "0.7", "1", "1.5", "2", "3"])
+    ax.yaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
     fig.savefig(DOCS / "limit-ratio.png", dpi=130)
 
 

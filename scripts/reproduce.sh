@@ -19,36 +19,12 @@ JOBS=${JOBS:-2}
 PERIODS=${PERIODS:-"0.3 0.9 1.5 0.1 1.9 0.5 1.3 0.7 1.1 1.7"}
 mkdir -p "$OUT" "$DOCS/cases"
 
-# run_export NAME STUDY.yaml DEST: run (or resume) the study into $OUT/NAME.h5; when it is
-# complete, export it to DEST (rq export --csv); when a MAX_TIME stop left cases pending, stop
-# here (exit 0: run make reproduce again to continue)
-run_export() {
-  local name=$1 cfg=$2 dest=$3 fresh=() pending rc=0
-  if [ -n "${FRESH:-}" ] && [ -f "$OUT/$name.h5" ]; then fresh=(--fresh); fi
-  # exit 1 means a case failed: it is recorded in the results file (state failed, its reason)
-  # and exported as such, so the study goes on; anything else (bad input, locked) stops here
-  "$RQ" run "$cfg" -o "$OUT/$name.h5" -j "$JOBS" -q --log "$OUT/$name.log" \
-    ${MAX_TIME:+--max-time "$MAX_TIME"} "${fresh[@]}" || rc=$?
-  if [ "$rc" -eq 1 ]; then
-    echo "reproduce: $name has failed cases (recorded; rq status $OUT/$name.h5 lists them)" >&2
-  elif [ "$rc" -ne 0 ]; then
-    exit "$rc"
-  fi
-  pending=$("$RQ" status "$OUT/$name.h5" --json | "$PY" -c 'import json,sys; print(json.load(sys.stdin)["cases_pending"])')
-  if [ "$pending" != "0" ]; then
-    echo "reproduce: $name stopped with $pending cases pending; run make reproduce again" >&2
-    exit 0
-  fi
-  mkdir -p "$(dirname "$dest")"
-  "$RQ" export "$OUT/$name.h5" --csv "$dest" --force
-}
+WHO=reproduce
+# shellcheck source=scripts/run-export.sh
+. scripts/run-export.sh
 
 for T in $PERIODS; do
   name=T$(printf '%.1f' "$T")
-  if [ -z "${FRESH:-}" ] && [ -f "$DOCS/cases/$name/cases.csv" ]; then
-    echo "reproduce: $name already exported ($DOCS/cases/$name); FRESH=1 recomputes it" >&2
-    continue
-  fi
   "$PY" -m research.reproduction slice configs/reference.yaml "$T" > "$OUT/$name.yaml"
   run_export "$name" "$OUT/$name.yaml" "$DOCS/cases/$name"
 done
@@ -67,10 +43,6 @@ for name in $SENSITIVITY; do
   esac
   if [ "$name" = small-magnitude ] && [ ! -d records/small-magnitude ]; then
     echo "reproduce: small-magnitude needs its records in records/small-magnitude/ (not shipped; $DOCS/sensitivity/small-magnitude-records.csv lists where each is); skipped" >&2
-    continue
-  fi
-  if [ -z "${FRESH:-}" ] && [ -f "$DOCS/sensitivity/$name/cases.csv" ]; then
-    echo "reproduce: $name already exported ($DOCS/sensitivity/$name); FRESH=1 recomputes it" >&2
     continue
   fi
   run_export "$name" "$cfg" "$DOCS/sensitivity/$name"

@@ -15,17 +15,8 @@ DOCS=docs/reproduction/reference-train
 JOBS=${JOBS:-2}
 PERIODS=${PERIODS:-"0.3 0.9 1.5 0.1 1.9 0.5 1.3 0.7 1.1 1.7"}
 mkdir -p "$OUT" "$DOCS"
-run_export() {
-  local name=$1 cfg=$2 dest=$3 rc=0 pending
-  if [ -f "$dest/cases.csv" ]; then echo "$name: already exported" >&2; return 0; fi
-  "$RQ" run "$cfg" -o "$OUT/$name.h5" -j "$JOBS" -q --log "$OUT/$name.log" \
-    ${MAX_TIME:+--max-time "$MAX_TIME"} || rc=$?
-  if [ "$rc" -ne 0 ] && [ "$rc" -ne 1 ]; then exit "$rc"; fi
-  pending=$("$RQ" status "$OUT/$name.h5" --json | "$PY" -c 'import json,sys; print(json.load(sys.stdin)["cases_pending"])')
-  if [ "$pending" != "0" ]; then echo "$name: $pending cases pending; run again" >&2; exit 0; fi
-  mkdir -p "$dest"
-  "$RQ" export "$OUT/$name.h5" --csv "$dest" --force
-}
+# shellcheck source=scripts/run-export.sh
+. scripts/run-export.sh
 first=1
 for T in $PERIODS; do
   name=T$(printf '%.1f' "$T")

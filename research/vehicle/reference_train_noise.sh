@@ -11,12 +11,6 @@ OUT=out/reference-train
 DEST=docs/reproduction/reference-train/noise-350
 JOBS=${JOBS:-2}
 mkdir -p "$OUT"
-if [ -f "$DEST/cases.csv" ]; then echo "noise-350: already exported" >&2; exit 0; fi
-rc=0
-"$RQ" run configs/reproduce-reference-train-noise.yaml -o "$OUT/noise-350.h5" -j "$JOBS" -q \
-  --log "$OUT/noise-350.log" ${MAX_TIME:+--max-time "$MAX_TIME"} || rc=$?
-if [ "$rc" -ne 0 ] && [ "$rc" -ne 1 ]; then exit "$rc"; fi
-pending=$("$RQ" status "$OUT/noise-350.h5" --json | "$PY" -c 'import json,sys; print(json.load(sys.stdin)["cases_pending"])')
-if [ "$pending" != "0" ]; then echo "noise-350: $pending cases pending; run again" >&2; exit 0; fi
-mkdir -p "$DEST"
-"$RQ" export "$OUT/noise-350.h5" --csv "$DEST" --force
+# shellcheck source=scripts/run-export.sh
+. scripts/run-export.sh
+run_export noise-350 configs/reproduce-reference-train-noise.yaml "$DEST"

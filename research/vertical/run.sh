@@ -13,19 +13,14 @@ OUT=out/vertical
 DOCS=docs/vertical
 JOBS=${JOBS:-2}
 mkdir -p "$OUT" "$DOCS"
+# shellcheck source=scripts/run-export.sh
+. scripts/run-export.sh
 for name in none record control stiff-fastening; do
   cfg=configs/vertical.yaml
   [ "$name" = none ] && cfg=configs/vertical-none.yaml
   [ "$name" = control ] && cfg=configs/vertical-control.yaml
   [ "$name" = stiff-fastening ] && cfg=configs/vertical-stiff-fastening.yaml
-  rc=0
-  "$RQ" run "$cfg" -o "$OUT/$name.h5" -j "$JOBS" -q --log "$OUT/$name.log" \
-    ${MAX_TIME:+--max-time "$MAX_TIME"} || rc=$?
-  if [ "$rc" -ne 0 ] && [ "$rc" -ne 1 ]; then exit "$rc"; fi
-  pending=$("$RQ" status "$OUT/$name.h5" --json | "$PY" -c 'import json,sys; print(json.load(sys.stdin)["cases_pending"])')
-  if [ "$pending" != "0" ]; then echo "$name: $pending cases pending; run again" >&2; exit 0; fi
-  mkdir -p "$DOCS/$name"
-  "$RQ" export "$OUT/$name.h5" --csv "$DOCS/$name" --force
+  run_export "$name" "$cfg" "$DOCS/$name"
 done
 "$PY" -m research.vertical.compare record
 "$PY" -m research.vertical.compare control

@@ -32,10 +32,17 @@ keeps the conditional mean alone: the records' content there is their processing
 high-pass corners lie at 0.05–0.2 Hz), and a random part there would leave the supports with
 end velocities that differ, so that their displacements drift apart without bound. A model
 whose coherency stays below 1 at zero frequency (Harichandran–Vanmarcke's, 0.70 at 500 m)
-still scales that band's mean by γ. The random part is stationary over the padded record;
-each support's is given the constant-plus-linear baseline that brings its velocity and
-displacement back to zero at the end (so that no support drifts away from where the record and
-the coherency put it).
+still scales that band's mean by γ. The random part is stationary over the padded record but
+for its ends: it is built as a periodic displacement (its transform divided by −ω²), tapered to
+rest over 2.5-s cosine ramps (``RANDOM_RAMP_S``) at the padded record's start and end and
+differentiated exactly, so that every support starts and ends at rest where it is. (An
+acceleration that is only periodic, integrated from rest, drifts at its periodic velocity's start
+value: on RSN953_a and 60 spans under Harichandran–Vanmarcke's model the supports ended 1.4 m
+from where they started, and a baseline that brought them back left adjacent supports 0.1–0.3 m
+apart; tapered, 3–5 cm, about what the wave's delay alone gives at 500 m/s.) The ramps would
+take mean(w²) of the random part's power (7 % over a 34-s padded record); the taper is scaled
+by 1/√mean(w²) to give it back, and the ramps smear that power over about ±0.4 Hz. What the
+discrete integration leaves at the end is removed by a constant-plus-linear baseline.
 
 Coherency models (|x_i − x_j| = ξ [m], ω [rad/s]):
 
@@ -294,9 +301,25 @@ def simulate_support_motions(
         for part in (mean, resid):
             part[0] = part[0].real
             part[-1] = part[-1].real
+        # the random part as a periodic displacement d_p (its transform resid/(−ω²)), tapered
+        # to rest at both ends of the padded record and differentiated exactly:
+        # a = w·a_p + 2·w'·v_p + w''·d_p. Integrated from rest, an acceleration that is only
+        # periodic would leave each support drifting at its periodic velocity's start value
+        # (metres over the record, adjacent supports apart by decimetres)
+        win, win1, win2 = _rest_taper(n, dt_s)
+        # the taper takes mean(w²) of the random part's power: given back, so that each
+        # support keeps the conditional variance the coherency asks for, on average over the
+        # record
+        gain = 1.0 / math.sqrt(float(np.mean(win * win)))
+        win, win1, win2 = win * gain, win1 * gain, win2 * gain
+        inv_w = np.zeros_like(omega)
+        inv_w[1:] = 1.0 / omega[1:]
         basis = _baseline_basis(n, dt_s)
         for q, j in enumerate(others):
-            r = np.fft.irfft(resid[:, q], n)
+            a_p = np.fft.irfft(resid[:, q], n)
+            v_p = np.fft.irfft(resid[:, q] * (-1j * inv_w), n)
+            d_p = np.fft.irfft(resid[:, q] * (-(inv_w**2)), n)
+            r = win * a_p + 2.0 * win1 * v_p + win2 * d_p
             out[j] = (
                 np.fft.irfft(mean[:, q], n) + r - basis @ _baseline_coefficients(r, dt_s, basis)
             )
@@ -311,6 +334,32 @@ def _end_velocity_displacement(a: NDArray[np.float64], dt_s: float) -> NDArray[n
     v = np.concatenate([[0.0], np.cumsum(0.5 * dt_s * (a[1:] + a[:-1]))])
     d = float(np.sum(dt_s * v[:-1] + dt_s * dt_s / 6.0 * (2.0 * a[:-1] + a[1:])))
     return np.array([v[-1], d])
+
+
+RANDOM_RAMP_S = 2.5
+"""The cosine ramps [s] over which the random part's displacement rises from rest at the padded
+record's start and returns to rest at its end (``_rest_taper``)."""
+
+
+def _rest_taper(
+    n: int, dt_s: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """A window w(t) over n samples that is 1 but for cosine ramps of RANDOM_RAMP_S (at most a
+    quarter of the length) at both ends, where it and its slope go to zero; with its first and
+    second derivatives (exact)."""
+    t = np.arange(n) * dt_s
+    total = (n - 1) * dt_s
+    ramp = min(RANDOM_RAMP_S, 0.25 * total)
+    w = np.ones(n)
+    w1 = np.zeros(n)
+    w2 = np.zeros(n)
+    k = math.pi / ramp
+    for u, sign in ((t, 1.0), (total - t, -1.0)):
+        on = u < ramp
+        w[on] = 0.5 - 0.5 * np.cos(k * u[on])
+        w1[on] = sign * 0.5 * k * np.sin(k * u[on])
+        w2[on] = 0.5 * k * k * np.cos(k * u[on])
+    return w, w1, w2
 
 
 def _baseline_basis(n: int, dt_s: float) -> NDArray[np.float64]:

@@ -303,6 +303,21 @@ class SpatialConfig(_Strict):
             )
         return self
 
+    def spatial_input(self) -> Any:
+        """The model's ``SpatialInput`` for this section (None for the uniform input)."""
+        if self.uniform:
+            return None
+        from railquake_cli.model.spatial_input import SpatialInput
+
+        return SpatialInput(
+            self.apparent_velocity_mps,
+            self.wave_direction,
+            self.coherency,
+            self.seed,
+            window=self.window,
+            given=self.support_records is not None,
+        )
+
     @property
     def uniform(self) -> bool:
         """Whether this is the uniform input (the record at every support at once)."""

@@ -474,12 +474,7 @@ def case_inputs_from_stored(
     from railquake_cli.study.plan import search_settings
 
     mix = expected_runs(search_settings(study), cal)
-    spatial = None
-    sp = study.config.ground.spatial
-    if sp.apparent_velocity_mps is not None:
-        from railquake_cli.model.spatial_input import SpatialInput
-
-        spatial = SpatialInput(sp.apparent_velocity_mps, sp.wave_direction, window=sp.window)
+    spatial = study.config.ground.spatial.spatial_input()
     if study.config.search.method != "bisection":
         mix = RunMix(mix.safe, mix.unsafe, mix.maximum, stop_unsafe=False)
     k = int(study.config.search.realizations)

@@ -306,19 +306,7 @@ def build_tasks(
     # hunting can set in at any time, earthquake or not (docs/performance.md, "Where
     # derailments happen"), so no time after the shaking is safe to stop at
     range_kmh = running_range_kmh(study) if safe_stop is not None else math.inf
-    sp = study.config.ground.spatial
-    spatial = None
-    if not sp.uniform:
-        from railquake_cli.model.spatial_input import SpatialInput
-
-        spatial = SpatialInput(
-            sp.apparent_velocity_mps,
-            sp.wave_direction,
-            sp.coherency,
-            sp.seed,
-            window=sp.window,
-            given=sp.support_records is not None,
-        )
+    spatial = study.config.ground.spatial.spatial_input()
     tasks: dict[tuple[int, int, int], CaseTask] = {}
     for i, rec in enumerate(records):
         window = record_window(rec.accel_g, rec.dt_s, study)

@@ -146,14 +146,7 @@ def simulate_one(
             supports = support_accelerations(
                 rec, support_files, SpatialInput.reference_support(len(support_files) - 1), where
             )
-        spatial = SpatialInput(
-            spatial_cfg.apparent_velocity_mps,
-            spatial_cfg.wave_direction,
-            spatial_cfg.coherency,
-            spatial_cfg.seed,
-            window=spatial_cfg.window,
-            given=given,
-        )
+        spatial = spatial_cfg.spatial_input()
     case = prepare_case(
         params,
         acc,

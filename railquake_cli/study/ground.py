@@ -9,13 +9,91 @@ import dataclasses
 import re
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal
+
+from pydantic import Field, model_validator
 
 from railquake_cli.errors import InputError
+from railquake_cli.study.strict import StrictModel
 
 if TYPE_CHECKING:
     from railquake_cli.study.config import StudyConfig, StudyRecord
     from railquake_cli.study.yamlmap import Source
+
+# --------------------------------------------------------------------------------------------
+# the ground: section of the study file
+
+
+class SpatialConfig(StrictModel):
+    """``ground.spatial``: the transverse motion varying along the bridge (DESIGN §2.7)."""
+
+    apparent_velocity_mps: float | None = Field(default=None, gt=0)
+    """The wave's apparent velocity along the bridge [m/s]; null: every support at once."""
+    wave_direction: Literal["with_train", "against_train"] = "with_train"
+    coherency: Literal["none", "harichandran-vanmarcke", "luco-wong"] = "none"
+    seed: int = Field(default=0, ge=0, le=2**32 - 1)
+    """The conditional simulation's seed (with a coherency model)."""
+    window: Literal["train", "reference"] = "train"
+    """Under a travelling wave, the criterion window as the train meets the record's window
+    (``train``) or the record's window at the reference support (``reference``)."""
+    support_records: str | None = Field(default=None, min_length=1)
+    """A folder of given support motions (a site-response analysis): ``DIR/<record id>/`` with
+    one AT2 file per support, named by its index (``study.ground``)."""
+
+    @model_validator(mode="after")
+    def _given_or_generated(self) -> SpatialConfig:
+        if self.support_records is not None and (
+            self.apparent_velocity_mps is not None or self.coherency != "none"
+        ):
+            raise ValueError(
+                "support_records gives every support's motion: expected no "
+                "apparent_velocity_mps or coherency beside it"
+            )
+        return self
+
+    def spatial_input(self) -> Any:
+        """The model's ``SpatialInput`` for this section (None for the uniform input)."""
+        if self.uniform:
+            return None
+        from railquake_cli.model.spatial_input import SpatialInput
+
+        return SpatialInput(
+            self.apparent_velocity_mps,
+            self.wave_direction,
+            self.coherency,
+            self.seed,
+            window=self.window,
+            given=self.support_records is not None,
+        )
+
+    @property
+    def uniform(self) -> bool:
+        """Whether this is the uniform input (the record at every support at once)."""
+        return (
+            self.apparent_velocity_mps is None
+            and self.coherency == "none"
+            and self.support_records is None
+        )
+
+
+class GroundConfig(StrictModel):
+    """What reaches the bridge (DESIGN §2.7): the transverse component at every support, and
+    with ``vertical: record`` the vertical of the same recording beside it (uniform vertical
+    support motion, scaled by the horizontal's factor)."""
+
+    vertical: Literal["none", "record"] = "none"
+    vertical_scale: float = Field(default=1.0, gt=0, le=5)
+    """Multiplies the recording's vertical (1: as recorded; e.g. a code's V/H over the
+    recording's own)."""
+    missing_vertical: Literal["error", "skip"] = "error"
+    spatial: SpatialConfig = SpatialConfig()
+    """A record whose source holds no vertical of its recording: an error at its line, or left
+    out of the study (named in a warning when the run starts)."""
+
+
+# --------------------------------------------------------------------------------------------
+# resolving it
+
 
 SUPPORT_INDEX = re.compile(r"(\d+)$")
 """A support's file is named by its index: the digits that end its name's stem (``S07.AT2``,

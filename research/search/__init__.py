@@ -1,0 +1,1 @@
+"""Levers on the limit search itself (docs/performance.md, "A warm-started bracket")."""

@@ -169,7 +169,7 @@ def test_the_constants_are_the_fit_to_the_committed_exports():
     fit = calibrate()
     assert fit["cases_fitted"] == 2772 and fit["cases_outcomes"] == 3080
     assert FITTED_SCALE_F43D54A == pytest.approx(fit["scale_f43d54a"], rel=1e-3)
-    assert CALIBRATION.unsafe_fraction == pytest.approx(fit["unsafe_fraction"], rel=1e-3)
+    assert CALIBRATION.unsafe_fraction == pytest.approx(fit["unsafe_fraction"], rel=1e-9)
     assert CALIBRATION.p_censored == pytest.approx(fit["p_censored"], rel=1e-9)
     assert CALIBRATION.p_unsafe_at_zero == pytest.approx(fit["p_unsafe_at_zero"], rel=1e-9)
     assert CALIBRATION.p_safe_refinement == pytest.approx(fit["p_safe_refinement"], rel=1e-3)
@@ -238,3 +238,28 @@ def test_run_shape_under_a_travelling_wave_is_what_the_case_integrates(velocity,
     assert shape.spans == case.bridge.n_spans
     plain = run_shape(params, dt_record, (8.0, 18.0), 350.0)
     assert (shape.steps > plain.steps) is (direction == "with_train")
+
+
+def test_the_unsafe_run_share_is_the_counted_one():
+    """``MEASURED_UNSAFE_FRACTION`` is the mean share of a whole run's integration steps of the
+    unsafe runs counted run by run in docs/safe-run-stop/bench-runs.json
+    (``python -m research.costmodel.runs``), and every limit there was the same with and
+    without the safe-run stop."""
+    import json
+    from pathlib import Path
+
+    from railquake_cli.study.cost_calibration import MEASURED_UNSAFE_FRACTION
+
+    path = Path(__file__).resolve().parents[1] / "docs/safe-run-stop/bench-runs.json"
+    data = json.loads(path.read_text())
+    shares = [
+        r["steps"] / c["whole_run_steps"]
+        for c in data["per_case"]
+        for r in c["without"]["runs"]
+        if r["unsafe"]
+    ]
+    assert len(shares) == 74
+    assert MEASURED_UNSAFE_FRACTION == pytest.approx(sum(shares) / len(shares), abs=1e-4)
+    assert data["limits_same"] == data["cases"] == 16
+    # a safe run is the whole segment without the stop: the share is below 1 run by run
+    assert all(0.0 < s < 1.0 for s in shares)

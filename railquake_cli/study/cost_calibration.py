@@ -25,7 +25,8 @@ class CostCalibration:
         and 42 000-step run; docs/performance.md, "Levers weighed")
     scale : the calibration machine's speed on that per-step model, for this rq's kernel [-]
         (fitted; :func:`fit_scale`)
-    unsafe_fraction : an unsafe (stopped) run's mean share of its coupled segment [-] (fitted)
+    unsafe_fraction : an unsafe (stopped) run's mean share of its coupled segment [-] (measured
+        in integration steps: :data:`MEASURED_UNSAFE_FRACTION`)
     case_overhead_s : per case besides the runs: set-up, the bridge-alone record, the measures,
         the write [s]
     p_censored, p_unsafe_at_zero : the share of cases safe at the search's bound and unsafe
@@ -75,14 +76,23 @@ KERNEL_SPEEDUP = 2724.0 / 3368.0
 machine, same cases, limits bit-identical (docs/performance.md, "The kernel after the seventh
 session"). The committed per-case wall times were measured with the older kernel."""
 
-FITTED_SCALE_F43D54A = 1.0136
-"""``scale`` fitted to the committed exports (kernel of f43d54a): research/costmodel."""
+MEASURED_UNSAFE_FRACTION = 0.2582
+"""An unsafe run's mean share of a whole run's coupled integration steps, counted run by run
+(deterministic) over the 74 unsafe runs of ``rq bench study``'s 16 cases
+(``python -m research.costmodel.runs``, docs/safe-run-stop/bench-runs.json; their kernel time
+gives 0.2578). A free least-squares fit of both constants to the per-case wall times finds 0.371
+at an rms error 0.256 against 0.263 with this share fixed: a case's safe and unsafe runs sum to
+nine, so the wall times alone cannot tell the two constants apart, and the count decides."""
+
+FITTED_SCALE_F43D54A = 1.1370
+"""``scale`` fitted to the committed exports (kernel of f43d54a) with the unsafe-run share fixed
+at :data:`MEASURED_UNSAFE_FRACTION`: research/costmodel."""
 
 CALIBRATION = CostCalibration(
     us_per_car_step=2.44,
     us_per_mode_step=0.0119,
     scale=FITTED_SCALE_F43D54A * KERNEL_SPEEDUP,
-    unsafe_fraction=0.3713,
+    unsafe_fraction=MEASURED_UNSAFE_FRACTION,
     case_overhead_s=0.27,
     p_censored=200 / 3080,
     p_unsafe_at_zero=133 / 3080,
@@ -127,15 +137,25 @@ class ScaleFit:
     machine included)."""
 
 
-def fit_scale(samples: Iterable[CalibrationSample], case_overhead_s: float) -> ScaleFit:
+def fit_scale(
+    samples: Iterable[CalibrationSample],
+    case_overhead_s: float,
+    unsafe_fraction: float | None = None,
+) -> ScaleFit:
     """Least squares of wall − overhead = scale · u · (safe + unsafe_fraction · unsafe) over
-    finished cases (linear in scale and scale · unsafe_fraction)."""
+    finished cases: linear in scale and scale · unsafe_fraction, or in scale alone with
+    ``unsafe_fraction`` given."""
     rows = list(samples)
     if len(rows) < 2:
         raise ValueError("fit_scale: at least two cases needed")
     x = np.array([[s.unit_cost_s * s.safe, s.unit_cost_s * s.unsafe] for s in rows])
     y = np.array([s.wall_s - case_overhead_s for s in rows])
-    (a, b), *_ = np.linalg.lstsq(x, y, rcond=None)
+    if unsafe_fraction is None:
+        (a, b), *_ = np.linalg.lstsq(x, y, rcond=None)
+    else:
+        z = x[:, 0] + unsafe_fraction * x[:, 1]
+        a = float(z @ y / (z @ z))
+        b = a * unsafe_fraction
     pred = x @ np.array([a, b]) + case_overhead_s
     wall = y + case_overhead_s
     return ScaleFit(

@@ -22,6 +22,7 @@ from railquake_cli.study.config import load_study
 from railquake_cli.study.cost import run_shape
 from railquake_cli.study.cost_calibration import (
     CALIBRATION,
+    MEASURED_UNSAFE_FRACTION,
     CalibrationSample,
     ScaleFit,
     fit_scale,
@@ -148,9 +149,15 @@ def calibrate(folders: list[Path] | None = None) -> dict[str, Any]:
     all_folders = folders or sorted(p for p in SLICES.iterdir() if (p / "cases.csv").is_file())
     fit_folders = [p for p in all_folders if p.name not in SHARED_SLICES]
     rows = [x for p in fit_folders for x in samples(p, study)]
-    fit: ScaleFit = fit_scale(rows, CALIBRATION.case_overhead_s)
+    fit: ScaleFit = fit_scale(rows, CALIBRATION.case_overhead_s, MEASURED_UNSAFE_FRACTION)
+    free: ScaleFit = fit_scale(rows, CALIBRATION.case_overhead_s)
     mix = outcome_mix(all_folders, study)
     return {
+        "free_fit": {
+            "scale_f43d54a": free.scale,
+            "unsafe_fraction": free.unsafe_fraction,
+            "rms_relative": free.rms_relative,
+        },
         "fit_folders": [str(p.relative_to(ROOT)) for p in fit_folders],
         "scale_f43d54a": fit.scale,
         "unsafe_fraction": fit.unsafe_fraction,

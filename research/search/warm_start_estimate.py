@@ -76,7 +76,7 @@ def _warm(limit: Fraction, prior: Fraction, k: int) -> tuple[list[bool], Fractio
     return list(tested.values()), lo
 
 
-def estimate(unsafe_share: float = 0.371) -> dict[str, Any]:
+def estimate(unsafe_share: float = 0.258) -> dict[str, Any]:
     rows: list[dict[str, str]] = []
     for f in sorted(glob.glob("docs/reproduction/cases/T*/cases.csv")):
         with open(f, newline="") as fh:
@@ -186,14 +186,14 @@ def estimate(unsafe_share: float = 0.371) -> dict[str, Any]:
 def main(argv: list[str]) -> int:
     res = {
         "note": __doc__.strip().splitlines()[0],
+        "unsafe_share_0.258": estimate(0.258),
         "unsafe_share_0.371": estimate(0.371),
-        "unsafe_share_0.25": estimate(0.25),
     }
     text = json.dumps(res, indent=1)
     if len(argv) > 1:
         with open(argv[1], "w") as fh:
             fh.write(text + "\n")
-    for key in ("unsafe_share_0.371", "unsafe_share_0.25"):
+    for key in ("unsafe_share_0.258", "unsafe_share_0.371"):
         for along, per_k in res[key]["by_neighbour"].items():
             best = max(per_k.items(), key=lambda kv: kv[1]["cost_ratio_full_over_warm"])
             print(f"{key} {along}: best k={best[0]} cost ratio {best[1]['cost_ratio_full_over_warm']:.3f}, "

@@ -8,6 +8,12 @@ Per period and speed: the cases' states, the per-case limit ratio new/dashpot (m
 (research.reproduction.claims) recomputed on the grid with the new train's 350 and 400 km/h
 cases in place of the dashpot's, where they exist, beside the committed verdicts.
 
+With the K = 3 subset's 350 km/h column rerun (docs/reproduction/reference-train/noise-350/,
+configs/reproduce-reference-train-noise.yaml): its cases against the committed K = 3 study's
+(docs/reproduction/sensitivity/noise/absolute-none-0.02-4/, the stored definition) and that
+study's claims, the ranking claims decided with the realizations resampled
+(research.reproduction.definitions), with the new column in place of the old.
+
     python -m research.vehicle.reference_train_compare docs/reproduction
 """
 
@@ -111,6 +117,66 @@ def merged_claims(root: Path, new_dir: Path) -> list[dict[str, Any]]:
         return claims(read_slices(cases))
 
 
+def _replace_rows(target: Path, source: Path, key: Any) -> None:
+    """Rewrite the CSV ``target`` with each row whose ``key`` is in ``source`` taken from there
+    (``target``'s columns; a column ``source`` lacks keeps ``target``'s value)."""
+    old = _rows(target)
+    header = list(old[0])
+    new = {key(r): r for r in _rows(source)}
+    merged = [{h: new[key(r)].get(h, r[h]) for h in header} if key(r) in new else r for r in old]
+    with target.open("w", newline="", encoding="utf-8") as f:
+        w = csv.DictWriter(f, fieldnames=header)
+        w.writeheader()
+        w.writerows(merged)
+
+
+def noise_column(root: Path) -> dict[str, Any] | None:
+    """The K = 3 subset's 350 km/h column with the sourced damper: per period the chosen
+    realizations' limit ratio against the committed K = 3 study's, and every claim of the
+    stored definition with the new column in place, beside the committed verdicts."""
+    from research.reproduction.definitions import STORED, label, reduce_definitions
+
+    new = root / "reference-train" / "noise-350"
+    name = label(*STORED)
+    committed = root / "sensitivity" / "noise" / name
+    if not (new / "cases.csv").is_file() or not (committed / "cases.csv").is_file():
+        return None
+    old_rows, new_rows = _rows(committed / "cases.csv"), _rows(new / "cases.csv")
+    out: dict[str, Any] = {"slices": []}
+    for t in sorted({float(r["period_s"]) for r in new_rows}):
+        out["slices"].extend(
+            compare_slice(
+                [r for r in old_rows if float(r["period_s"]) == t],
+                [r for r in new_rows if float(r["period_s"]) == t],
+            )
+        )
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp) / name
+        shutil.copytree(committed, work)
+        _replace_rows(work / "cases.csv", new / "cases.csv", _key)
+        _replace_rows(
+            work / "realizations.csv",
+            new / "realizations.csv",
+            lambda r: (*_key(r), int(r["realization"])),
+        )
+        merged = reduce_definitions(Path(tmp))["definitions"][0]
+    before = json.loads((root / "definitions.json").read_text())
+    before_verdicts = next(d for d in before["definitions"] if d["label"] == name)["verdicts"]
+    out["claims"] = [
+        {
+            "id": c["id"],
+            "value": c.get("value"),
+            "ci90": c.get("ci90"),
+            "verdict": merged["verdicts"].get(c["id"], c.get("verdict")),
+            "committed_verdict": before_verdicts.get(c["id"]),
+            "moved": merged["verdicts"].get(c["id"], c.get("verdict")) != before_verdicts.get(c["id"]),
+        }
+        for c in merged["claims"]
+    ]
+    out["ranking"] = merged["ranking"]
+    return out
+
+
 def main(root: Path) -> dict[str, Any]:
     new_dir = root / "reference-train"
     doc: dict[str, Any] = {"slices": [], "low_speed_check": None, "claims": []}
@@ -139,6 +205,7 @@ def main(root: Path) -> dict[str, Any]:
                 }
             )
     doc["periods_rerun_s"] = sorted({s["period_s"] for s in doc["slices"]})
+    doc["noise_column"] = noise_column(root)
     return doc
 
 
@@ -149,4 +216,7 @@ if __name__ == "__main__":
         json.dumps(out, indent=1, ensure_ascii=False, default=float) + "\n", encoding="utf-8"
     )
     moved = [c["id"] for c in out["claims"] if c["moved"]]
-    print(json.dumps({"periods_rerun_s": out["periods_rerun_s"], "claims_moved": moved}))
+    noise = out["noise_column"]
+    noise_moved = None if noise is None else [c["id"] for c in noise["claims"] if c["moved"]]
+    print(json.dumps({"periods_rerun_s": out["periods_rerun_s"], "claims_moved": moved,
+                      "noise_column_claims_moved": noise_moved}))  # fmt: skip

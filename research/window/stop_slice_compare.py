@@ -3,7 +3,10 @@
 limit modes and their times, every stored measure (the limit state's track record after the stop
 is the bridge alone: it lacks the train's feedback), evaluations, and the per-case wall times.
 
-    python -m research.window.stop_slice_compare WITHOUT.h5 WITH.h5 OUT.json
+    python -m research.window.stop_slice_compare WITHOUT WITH OUT.json
+
+WITHOUT and WITH are results files or `rq export --csv` folders (e.g. a committed slice,
+docs/reproduction/cases/T1.9/).
 """
 
 from __future__ import annotations
@@ -16,10 +19,17 @@ from typing import Any
 import numpy as np
 
 
-def compare(without: str, with_stop: str) -> dict[str, Any]:
-    from railquake_cli.results import CASE_DONE, read_results
+def _read(path: str) -> Any:
+    from railquake_cli.results import read_results
+    from research.reproduction.exports import read_export
 
-    a, b = read_results(without), read_results(with_stop)
+    return read_export(path) if Path(path).is_dir() else read_results(path)
+
+
+def compare(without: str, with_stop: str) -> dict[str, Any]:
+    from railquake_cli.results import CASE_DONE
+
+    a, b = _read(without), _read(with_stop)
     assert a.shape == b.shape and a.measures == b.measures
     same_state = a.state == b.state
     la, lb = a.limit_pga_g, b.limit_pga_g

@@ -145,7 +145,7 @@ def main(argv: list[str]) -> int:
         res = measure(study, (i, n))
     if len(argv) > 2:
         with open(argv[2], "w") as fh:
-            json.dump(res, fh, indent=1)
+            json.dump(res, fh, indent=1 if len(res["per_case"]) <= 32 else None)
             fh.write("\n")
     print(json.dumps({k: v for k, v in res.items() if k != "per_case"}, indent=1))
     return 0

@@ -1,7 +1,9 @@
 """What the reference train's sourced yaw damper moves (docs/reproduction.md, "The reference
 train at 350 and 400 km/h"): the exported slices of configs/reproduce-reference-train.yaml
-(docs/reproduction/reference-train/T<period>/) against the committed grid's cases at the same
-speeds (docs/reproduction/cases/T<period>/), and the lower-speed check (low-T0.9/).
+(docs/reproduction/reference-train/T<period>/) and, where run, of its 100-300 km/h columns
+(configs/reproduce-reference-train-rest.yaml, rest-T<period>/) against the committed grid's
+cases at the same speeds (docs/reproduction/cases/T<period>/), and the lower-speed check
+(low-T0.9/).
 
 Per period and speed: the cases' states, the per-case limit ratio new/dashpot (median with a
 90 % record-bootstrap interval), the limit modes; then every claim of the reproduction
@@ -93,28 +95,98 @@ def compare_slice(old_rows: list[dict[str, str]], new_rows: list[dict[str, str]]
     return out
 
 
-def merged_claims(root: Path, new_dir: Path) -> list[dict[str, Any]]:
-    """The reproduction's claims on the grid with the new cases in place of the dashpot's."""
-    from research.reproduction.claims import claims
+def merged_results(root: Path, new_dir: Path) -> Any:
+    """The grid (``read_slices``) with the new cases in place of the dashpot's."""
     from research.reproduction.exports import read_slices
 
     with tempfile.TemporaryDirectory() as tmp:
         cases = Path(tmp) / "cases"
         shutil.copytree(root / "cases", cases)
-        for sl in sorted(new_dir.glob("T*")):
-            if not (sl / "cases.csv").is_file():
-                continue
-            target = cases / sl.name / "cases.csv"
-            old = _rows(target)
-            header = list(old[0])
-            new = {_key(r): r for r in _rows(sl / "cases.csv")}
-            merged = [{h: new[_key(r)].get(h, r[h]) for h in header} if _key(r) in new else r
-                      for r in old]  # fmt: skip
-            with target.open("w", newline="", encoding="utf-8") as f:
-                w = csv.DictWriter(f, fieldnames=header)
-                w.writeheader()
-                w.writerows(merged)
-        return claims(read_slices(cases))
+        for sl in [*sorted(new_dir.glob("T*")), *sorted(new_dir.glob("rest-T*"))]:
+            if (sl / "cases.csv").is_file():
+                target = cases / sl.name.removeprefix("rest-") / "cases.csv"
+                _replace_rows(target, sl / "cases.csv", _key)
+        return read_slices(cases)
+
+
+def merged_claims(root: Path, new_dir: Path) -> list[dict[str, Any]]:
+    """The reproduction's claims on the grid with the new cases in place of the dashpot's."""
+    from research.reproduction.claims import claims
+
+    return claims(merged_results(root, new_dir))
+
+
+def merged_leaders(root: Path, res: Any) -> list[dict[str, Any]]:
+    """Per period and recommended band, the leader and the measures tied with it (all speeds
+    and below 400 km/h) on the merged grid beside the committed ``leaders.json``."""
+    from research.reproduction.claims import leaders
+
+    committed = json.loads((root / "leaders.json").read_text())
+    bands = [
+        {"from_s": b["from_s"], "to_s": b["to_s"], "measure": b["rq_rank_measure"],
+         "periods_s": b["periods_s"]}
+        for b in committed.get("bands", [])
+    ]  # fmt: skip
+    new = leaders(res, bands)
+    out = []
+    for kind in ("periods", "bands"):
+        for old_row, new_row in zip(committed.get(kind, []), new.get(kind, []), strict=True):
+            where = (
+                {"period_s": old_row["period_s"]}
+                if kind == "periods"
+                else {"band_s": [old_row["from_s"], old_row["to_s"]]}
+            )
+            for sel in ("all speeds", "below 400 km/h"):
+                o, n = old_row.get(sel), new_row.get(sel)
+                if o is None or n is None:
+                    continue
+                tied_o = [x["measure"] for x in o["tied"]]
+                tied_n = [x["measure"] for x in n["tied"]]
+                out.append(
+                    {
+                        **where,
+                        "speeds": sel,
+                        "leader_committed": o["leader"],
+                        "leader": n["leader"],
+                        "tied_committed": tied_o,
+                        "tied": tied_n,
+                        "leader_moved": o["leader"] != n["leader"],
+                        "tied_set_moved": sorted(tied_o) != sorted(tied_n),
+                    }
+                )
+    return out
+
+
+def thresholds(root: Path, res: Any) -> list[dict[str, Any]]:
+    """The limits of the paper's measures (HI 0.1–0.5 s, PSD 0.5–1.3 s, PD 1.3–1.9 s; the
+    minimum over records and the median) per speed and period, committed and merged."""
+    from research.reproduction.exports import read_slices
+    from research.reproduction.paper import PAPER_BANDS
+    from research.reproduction.stats import done_values
+
+    old = read_slices(root / "cases")
+    out = []
+    for label, r in (("dashpot", old), ("merged", res)):
+        v = done_values(r)
+        for lo, hi, m in PAPER_BANDS:
+            mi = list(r.measures).index(m)
+            for k, t in enumerate(r.periods_s):
+                if not lo - 1e-9 <= t <= hi + 1e-9:
+                    continue
+                for j, sp in enumerate(r.speeds_kmh):
+                    x = v[:, j, k, mi]
+                    x = x[np.isfinite(x)]
+                    out.append(
+                        {
+                            "grid": label,
+                            "measure": m,
+                            "period_s": float(t),
+                            "speed_kmh": float(sp),
+                            "minimum": float(x.min()) if x.size else None,
+                            "median": float(np.median(x)) if x.size else None,
+                        }
+                    )
+    return out
 
 
 def _replace_rows(target: Path, source: Path, key: Any) -> None:
@@ -184,14 +256,34 @@ def main(root: Path) -> dict[str, Any]:
         if (sl / "cases.csv").is_file():
             old = _rows(root / "cases" / sl.name / "cases.csv")
             doc["slices"].extend(compare_slice(old, _rows(sl / "cases.csv")))
+    # the 100-300 km/h columns (configs/reproduce-reference-train-rest.yaml), where run
+    doc["rest_slices"] = []
+    for sl in sorted(new_dir.glob("rest-T*")):
+        if (sl / "cases.csv").is_file():
+            old = _rows(root / "cases" / sl.name.removeprefix("rest-") / "cases.csv")
+            doc["rest_slices"].extend(compare_slice(old, _rows(sl / "cases.csv")))
     low = new_dir / "low-T0.9" / "cases.csv"
     if low.is_file():
         doc["low_speed_check"] = compare_slice(
             _rows(root / "cases" / "T0.9" / "cases.csv"), _rows(low)
         )
     if doc["slices"]:
+        from research.reproduction.claims import claims
+        from research.reproduction.figures import paper_limits_figure
+
+        res = merged_results(root, new_dir)
         committed = {c["id"]: c for c in json.loads((root / "claims.json").read_text())}
-        for c in merged_claims(root, new_dir):
+        doc["leaders"] = merged_leaders(root, res)
+        doc["thresholds"] = thresholds(root, res)
+        rest = sorted({s["period_s"] for s in doc["rest_slices"]})
+        fig = paper_limits_figure(
+            res,
+            "the 350 and 400 km/h columns with crh2-liu2021-sditt-yaw, the rest crh2-liu2021"
+            if not rest
+            else f"crh2-liu2021-sditt-yaw at 350-400 km/h, and at 100-300 km/h at T1 = {rest} s",
+        )
+        fig.savefig(new_dir / "paper-limits.png", dpi=110)
+        for c in claims(res):
             old = committed.get(c["id"], {})
             doc["claims"].append(
                 {

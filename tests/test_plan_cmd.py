@@ -151,3 +151,31 @@ def test_status_adds_the_cost_models_time_left(runner, tmp_path):
     run_study(load_study(tmp_path / "tiny.yaml"), out, RunOptions())
     done = json.loads(runner.invoke(cli, ["status", str(out), "--json"]).stdout)
     assert done["remaining_core_hours"] == 0.0 and done["remaining_model"]["cases_pending"] == 0
+
+
+def test_plan_gives_the_estimate_with_the_safe_run_stop_the_other_way(runner, tmp_path, no_simulation):
+    """``rq plan`` of a study without the safe-run stop also says what the default rule would
+    cost (and of one with it, what it costs without): the other way's estimate is the estimate of
+    the same study written the other way, and the rule makes whole-record safe runs cheaper."""
+    from railquake_cli.bench.study import bench_study_text
+    from railquake_cli.study.cost import estimate_other_stop
+
+    off_file, on_file = tmp_path / "off.yaml", tmp_path / "on.yaml"
+    off_file.write_text(bench_study_text(safe_run_stop=False))
+    on_file.write_text(bench_study_text(safe_run_stop=True))
+    off_plan, on_plan = plan_study(load_study(off_file)), plan_study(load_study(on_file))
+    off_est, on_est = estimate_plan(off_plan, 2), estimate_plan(on_plan, 2)
+    assert on_est.core_hours < off_est.core_hours
+    other_of_off, other_of_on = estimate_other_stop(off_plan, 2), estimate_other_stop(on_plan, 2)
+    assert other_of_off.core_hours == pytest.approx(on_est.core_hours, rel=1e-12)
+    assert other_of_on.core_hours == pytest.approx(off_est.core_hours, rel=1e-12)
+    data = json.loads(_plan(runner, [off_file, "-j", "2", "--json"]).stdout)
+    assert data["safe_run_stop"]["on"] is False
+    assert data["safe_run_stop"]["other_way"]["on"] is True
+    assert data["safe_run_stop"]["other_way"]["core_hours"] == pytest.approx(
+        on_est.core_hours, rel=1e-5
+    )
+    text = _plan(runner, [off_file, "-j", "2"]).stdout
+    assert "with search.safe_run_stop: on" in text
+    text_on = _plan(runner, [on_file, "-j", "2"]).stdout
+    assert "without the safe-run stop" in text_on

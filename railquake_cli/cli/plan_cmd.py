@@ -68,7 +68,7 @@ def plan_command(
     standard runs, under a second each on the calibration machine). Exit 2 on bad input."""
     from railquake_cli.report.plan import plan_blocks, plan_document
     from railquake_cli.study.config import load_study
-    from railquake_cli.study.cost import estimate_plan
+    from railquake_cli.study.cost import estimate_other_stop, estimate_plan
     from railquake_cli.study.cost_calibration import CALIBRATION
     from railquake_cli.study.execution import available_cpus
     from railquake_cli.study.plan import plan_study
@@ -106,10 +106,11 @@ def plan_command(
         standard_run_s = time_standard_run(repeats=2)
         factor, source = standard_run_s / CALIBRATION.reference_standard_run_s, "measured"
     est = estimate_plan(plan, workers, max_time_s, CALIBRATION, factor, source)
+    other = estimate_other_stop(plan, workers, max_time_s, CALIBRATION, factor, source)
     if as_json:
-        print_json(plan_document(plan, est, standard_run_s))
+        print_json(plan_document(plan, est, standard_run_s, other))
     else:
-        print_text(plan_blocks(plan, est, standard_run_s))
+        print_text(plan_blocks(plan, est, standard_run_s, other))
 
 
 def register(group: click.Group) -> None:

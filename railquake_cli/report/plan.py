@@ -45,11 +45,20 @@ def _machine(est: StudyEstimate, standard_run_s: float | None) -> dict[str, Any]
     return out
 
 
+def _stop_on(plan: Any) -> bool:
+    return any(t.safe_stop is not None for t in plan.tasks.values())
+
+
 def plan_document(
-    plan: Any, est: StudyEstimate, standard_run_s: float | None = None
+    plan: Any,
+    est: StudyEstimate,
+    standard_run_s: float | None = None,
+    other_stop: StudyEstimate | None = None,
 ) -> dict[str, Any]:
     """``rq plan --json``: CLI.md's keys (cases, runs_expected, coupled_seconds, core_hours,
-    wall_hours {workers, hours}, slices) and what they were made from."""
+    wall_hours {workers, hours}, slices) and what they were made from; ``safe_run_stop``: whether
+    the study's safe runs stop early and, from ``other_stop``
+    (:func:`~railquake_cli.study.cost.estimate_other_stop`), the estimate the other way."""
     settings = plan.settings
     mix = expected_runs(settings, est.calibration)
     n_rec, n_v, n_t = plan.shape
@@ -94,16 +103,30 @@ def plan_document(
             }
             for s in est.by_speed
         ],
+        "safe_run_stop": {
+            "on": _stop_on(plan),
+            "other_way": None
+            if other_stop is None
+            else {
+                "on": not _stop_on(plan),
+                "core_hours": round(other_stop.core_hours, 6),
+                "wall_hours": round(other_stop.wall_hours, 6),
+                "coupled_seconds": round(other_stop.coupled_seconds, 1),
+            },
+        },
         "machine": _machine(est, standard_run_s),
         "calibration": est.calibration.as_dict(),
     }
 
 
 def plan_blocks(
-    plan: Any, est: StudyEstimate, standard_run_s: float | None = None
+    plan: Any,
+    est: StudyEstimate,
+    standard_run_s: float | None = None,
+    other_stop: StudyEstimate | None = None,
 ) -> list[Table | str]:
-    """``rq plan``'s text: the summary table, the cost per speed, where the machine's speed
-    comes from."""
+    """``rq plan``'s text: the summary table (with the estimate the safe-run stop's other way
+    gives, ``other_stop``), the cost per speed, where the machine's speed comes from."""
     n_rec, n_v, n_t = plan.shape
     grid = f"{n_rec} records × {n_v} speeds × {n_t} periods"
     if est.realizations > 1:
@@ -139,6 +162,17 @@ def plan_blocks(
         ],
         ["rq run slices", slices],
     ]
+    if other_stop is not None:
+        on = _stop_on(plan)
+        label = "without the safe-run stop" if on else "with search.safe_run_stop: on"
+        where = "" if on else " (the default rule, within the train's running range)"
+        rows.append(
+            [
+                label,
+                f"{other_stop.core_hours:.3g} core-hours, {_hours(other_stop.wall_hours)} at "
+                f"-j {other_stop.workers}{where}",
+            ]
+        )
     speeds = Table(
         ["speed km/h", "cases", "runs", "coupled h", "core-hours"],
         [

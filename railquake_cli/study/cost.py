@@ -440,6 +440,40 @@ def estimate_plan(
     )
 
 
+def estimate_other_stop(
+    plan: Any,
+    workers: int,
+    max_time_s: float | None = None,
+    cal: CostCalibration | None = None,
+    machine_factor: float = 1.0,
+    machine_source: str = "stored",
+) -> StudyEstimate | None:
+    """The same study's estimate with ``search.safe_run_stop`` the other way: with the default
+    rule (within the train's running range, as a run applies it) when the study has it off,
+    without it when on; None where the search gives the rule nothing to do (Illinois runs every
+    run to its end)."""
+    import dataclasses
+
+    if not plan.tasks or plan.settings.method != "bisection":
+        return None
+    on = any(t.safe_stop is not None for t in plan.tasks.values())
+    if on:
+        tasks = {k: dataclasses.replace(t, safe_stop=None) for k, t in plan.tasks.items()}
+    else:
+        from railquake_cli.study.config import SafeRunStopConfig
+        from railquake_cli.study.plan import running_range_kmh
+
+        rule = SafeRunStopConfig().rule()
+        range_kmh = running_range_kmh(plan.study)
+        tasks = {
+            k: dataclasses.replace(t, safe_stop=rule if t.speed_kmh <= range_kmh + 1e-9 else None)
+            for k, t in plan.tasks.items()
+        }
+    return estimate_cases(
+        case_inputs_from_tasks(tasks, cal), workers, max_time_s, cal, machine_factor, machine_source
+    )
+
+
 # --------------------------------------------------------------------------------------------
 # a study stored in a results file: the time left
 

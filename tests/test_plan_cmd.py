@@ -153,7 +153,9 @@ def test_status_adds_the_cost_models_time_left(runner, tmp_path):
     assert done["remaining_core_hours"] == 0.0 and done["remaining_model"]["cases_pending"] == 0
 
 
-def test_plan_gives_the_estimate_with_the_safe_run_stop_the_other_way(runner, tmp_path, no_simulation):
+def test_plan_gives_the_estimate_with_the_safe_run_stop_the_other_way(
+    runner, tmp_path, no_simulation
+):
     """``rq plan`` of a study without the safe-run stop also says what the default rule would
     cost (and of one with it, what it costs without): the other way's estimate is the estimate of
     the same study written the other way, and the rule makes whole-record safe runs cheaper."""

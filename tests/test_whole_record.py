@@ -58,11 +58,8 @@ from railquake_cli.model import integrator, twin
 from railquake_cli.model.bridge import _lateral_matrices, build_bridge
 from railquake_cli.model.bridge_alone import bridge_alone_response
 from railquake_cli.model.params import BridgeParams, ModelParams
-from railquake_cli.model.run import (
-    TrackRecord,
-    ground_velocity_displacement,
-    prepare_case,
-)
+from railquake_cli.model.run import ground_velocity_displacement, prepare_case
+from railquake_cli.model.track_record import TrackRecord
 from railquake_cli.records import load_record
 from railquake_cli.results import CASE_DONE
 from railquake_cli.study.case import CaseTask, run_case

@@ -87,7 +87,8 @@ def measure(study_path: str | None = None, shard: tuple[int, int] = (0, 1)) -> d
                 "record": t_on.record_id,
                 "speed_kmh": float(t_on.speed_kmh),
                 "period_s": float(t_on.period_s),
-                "limit_same": off["limit_pga_g"] == on["limit_pga_g"] and off["status"] == on["status"],
+                "limit_same": off["limit_pga_g"] == on["limit_pga_g"]
+                and off["status"] == on["status"],
                 "whole_run_steps": whole,
                 "without": off,
                 "with": on,
@@ -110,7 +111,10 @@ def summarize(study_path: str, cases: list[dict[str, Any]]) -> dict[str, Any]:
         )
 
     unsafe_shares = [
-        r["steps"] / c["whole_run_steps"] for c in cases for r in c["without"]["runs"] if r["unsafe"]
+        r["steps"] / c["whole_run_steps"]
+        for c in cases
+        for r in c["without"]["runs"]
+        if r["unsafe"]
     ]
     steps_off, steps_on = tot("steps", "without"), tot("steps", "with")
     case_off = sum(c["without"]["case_s"] for c in cases)

@@ -124,13 +124,16 @@ def estimate(unsafe_share: float = 0.258) -> dict[str, Any]:
                     if lim is None:
                         continue
                     usable = i >= PILOTS and pilots and r["state"] == "done" and lim > 0
-                    if not usable:  # a pilot, a censored case (no unit measure stored), a zero limit
+                    if (
+                        not usable
+                    ):  # a pilot, a censored case (no unit measure stored), a zero limit
                         o = _full(lim)
                     else:
-                        unit = float(r[measure]) / float(lim)  # peak measures are linear in amplitude
+                        # peak measures are linear in amplitude
+                        unit = float(r[measure]) / float(lim)
                         guess = sorted(pilots)[len(pilots) // 2] / unit
-                        prior = Fraction(min(max(guess, 0.0), 0.999)).limit_denominator(10**6)
-                        o, lo = _warm(lim, prior, k)
+                        guessed = Fraction(min(max(guess, 0.0), 0.999)).limit_denominator(10**6)
+                        o, lo = _warm(lim, guessed, k)
                         n += 1
                         same += lo == lim
                     runs, c = runs + len(o), c + cost(o)
@@ -158,7 +161,7 @@ def estimate(unsafe_share: float = 0.258) -> dict[str, Any]:
             else:
                 for chain in groups.values():
                     chain.sort(key=lambda r: float(r[order[along]]))
-                    prior = None
+                    prior: Fraction | None = None
                     for r in chain:
                         lim = limit_of(r)
                         if lim is None:
@@ -184,8 +187,8 @@ def estimate(unsafe_share: float = 0.258) -> dict[str, Any]:
 
 
 def main(argv: list[str]) -> int:
-    res = {
-        "note": __doc__.strip().splitlines()[0],
+    res: dict[str, Any] = {
+        "note": (__doc__ or "").strip().splitlines()[0],
         "unsafe_share_0.258": estimate(0.258),
         "unsafe_share_0.371": estimate(0.371),
     }
@@ -196,8 +199,10 @@ def main(argv: list[str]) -> int:
     for key in ("unsafe_share_0.258", "unsafe_share_0.371"):
         for along, per_k in res[key]["by_neighbour"].items():
             best = max(per_k.items(), key=lambda kv: kv[1]["cost_ratio_full_over_warm"])
-            print(f"{key} {along}: best k={best[0]} cost ratio {best[1]['cost_ratio_full_over_warm']:.3f}, "
-                  f"runs {best[1]['runs_ratio']:.3f}")
+            print(
+                f"{key} {along}: best k={best[0]} cost ratio {best[1]['cost_ratio_full_over_warm']:.3f}, "
+                f"runs {best[1]['runs_ratio']:.3f}"
+            )
     return 0
 
 

@@ -241,7 +241,8 @@ def noise_column(root: Path) -> dict[str, Any] | None:
             "ci90": c.get("ci90"),
             "verdict": merged["verdicts"].get(c["id"], c.get("verdict")),
             "committed_verdict": before_verdicts.get(c["id"]),
-            "moved": merged["verdicts"].get(c["id"], c.get("verdict")) != before_verdicts.get(c["id"]),
+            "moved": merged["verdicts"].get(c["id"], c.get("verdict"))
+            != before_verdicts.get(c["id"]),
         }
         for c in merged["claims"]
     ]

@@ -7,6 +7,9 @@ study (docs/reproduction/sensitivity/harmonic/cases.csv).
         --freqs 0.2,0.3,0.5,0.7,1,1.4,2,2.8 -o out/thr/crh2-liu2021-per-bogie.h5 --json \\
         > out/thr/crh2-liu2021-per-bogie.json          # and crh2-liu2021-sourced, crh380a-sditt
     python -m research.vehicle.thresholds docs/reproduction out/thr/*.json
+    python -m research.vehicle.thresholds docs/reproduction --add out/thr/NEW.json
+
+(``--add``: the committed presets' rows from vehicle-thresholds.json, and NEW's beside them.)
 
 writes docs/reproduction/vehicle-thresholds.json (every preset's limits and measures at the
 limit per speed and frequency, and each measure's COV over 0.3–2 Hz per speed) and the figure
@@ -205,7 +208,19 @@ def main(argv: list[str]) -> int:
         print(__doc__)
         return 2
     docs = Path(argv[0])
-    doc = collect(docs, [Path(a) for a in argv[1:]])
+    paths = [Path(a) for a in argv[1:] if a != "--add"]
+    if "--add" in argv[1:]:
+        import tempfile
+
+        committed = json.loads((docs / "vehicle-thresholds.json").read_text())
+        tmp = Path(tempfile.mkdtemp())
+        kept = []
+        for p in committed["presets"]:
+            if p["preset"] != REFERENCE:
+                kept.append(tmp / f"{p['preset']}.json")
+                kept[-1].write_text(json.dumps({"train": p["preset"], "rows": p["rows"]}))
+        paths = kept + paths
+    doc = collect(docs, paths)
     (docs / "vehicle-thresholds.json").write_text(json.dumps(doc, indent=1) + "\n")
     fig = figure(doc)
     fig.savefig(docs / "figures" / "vehicle-thresholds.png", dpi=110)

@@ -430,13 +430,20 @@ def estimate_plan(
     machine_source: str = "stored",
 ) -> StudyEstimate:
     """The expected cost of a resolved study (``study.plan.StudyPlan``) at ``workers``."""
+    return _estimate_tasks(plan.tasks, workers, max_time_s, cal, machine_factor, machine_source)
+
+
+def _estimate_tasks(
+    tasks: Mapping[Any, Any],
+    workers: int,
+    max_time_s: float | None,
+    cal: CostCalibration | None,
+    machine_factor: float,
+    machine_source: str,
+) -> StudyEstimate:
+    """:func:`estimate_cases` of a study's ``CaseTask`` mapping."""
     return estimate_cases(
-        case_inputs_from_tasks(plan.tasks, cal),
-        workers,
-        max_time_s,
-        cal,
-        machine_factor,
-        machine_source,
+        case_inputs_from_tasks(tasks, cal), workers, max_time_s, cal, machine_factor, machine_source
     )
 
 
@@ -469,9 +476,7 @@ def estimate_other_stop(
             k: dataclasses.replace(t, safe_stop=rule if t.speed_kmh <= range_kmh + 1e-9 else None)
             for k, t in plan.tasks.items()
         }
-    return estimate_cases(
-        case_inputs_from_tasks(tasks, cal), workers, max_time_s, cal, machine_factor, machine_source
-    )
+    return _estimate_tasks(tasks, workers, max_time_s, cal, machine_factor, machine_source)
 
 
 # --------------------------------------------------------------------------------------------

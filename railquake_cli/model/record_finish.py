@@ -17,7 +17,7 @@ from railquake_cli.model.ground_input import span_vertical_shape
 from railquake_cli.model.track_record import TrackRecord, box_average, vertical_fields
 
 if TYPE_CHECKING:
-    from railquake_cli.model.run import RunResult
+    from railquake_cli.model.run_result import RunResult
 
 
 class TrackRecordFinish:

@@ -55,7 +55,7 @@ def write_run(path: str | os.PathLike[str], result: Any, meta: dict[str, Any]) -
                 for key, value in result.histories.items():
                     g.create_dataset(key, data=np.asarray(value), compression="gzip")
                 n_wheels = result.histories["Q_N"].shape[1]
-                from railquake_cli.model.run import wheel_name
+                from railquake_cli.model.run_result import wheel_name
 
                 g.attrs["wheels"] = [wheel_name(i) for i in range(n_wheels)]
 

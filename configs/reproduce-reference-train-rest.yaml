@@ -5,7 +5,7 @@
 # train at 350 and 400 km/h"), so the limit-trend claims of a grid mixing the two trains measure
 # the change of train.
 #
-# Size: 44 x 5 x 10 = 2200 cases, about 3 h on 2 cores. Run in period slices by
+# Size: 44 x 5 x 10 = 2200 cases, about 4 h on 2 cores (20-28 min a slice). Run in period slices by
 #   bash research/vehicle/reference_train_rest.sh
 # (resumable; each complete slice exported to docs/reproduction/reference-train/rest-T<period>/).
 name: reference-train-rest

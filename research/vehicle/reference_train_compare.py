@@ -13,9 +13,13 @@ cases in place of the dashpot's, where they exist, beside the committed verdicts
 With the K = 3 subset's 350 km/h column rerun (docs/reproduction/reference-train/noise-350/,
 configs/reproduce-reference-train-noise.yaml): its cases against the committed K = 3 study's
 (docs/reproduction/sensitivity/noise/absolute-none-0.02-4/, the stored definition) and that
-study's claims, the ranking claims decided with the realizations resampled
-(research.reproduction.definitions), with the new column in place of the old.
+study's claims under every measure definition (the column remeasured, no rerun:
+reference-train/noise-350-defs/<definition>/), the ranking claims decided with the
+realizations resampled (research.reproduction.definitions), with the new column in place of
+the old.
 
+    python -m research.vehicle.reference_train_compare remeasure out/reference-train/noise-350.h5 \\
+        docs/reproduction
     python -m research.vehicle.reference_train_compare docs/reproduction
 """
 
@@ -107,6 +111,41 @@ def merged_results(root: Path, new_dir: Path) -> Any:
                 target = cases / sl.name.removeprefix("rest-") / "cases.csv"
                 _replace_rows(target, sl / "cases.csv", _key)
         return read_slices(cases)
+
+
+def one_train(root: Path, new_dir: Path) -> dict[str, Any] | None:
+    """Every claim on the periods whose every speed has been rerun (the 350/400 km/h slice and
+    the 100-300 km/h one both exported): on those periods alone, the sourced train's grid beside
+    the dashpot's (the committed cases), so that no claim there mixes the trains."""
+    from research.reproduction.claims import claims
+    from research.reproduction.exports import read_slices
+
+    names = [
+        sl.name
+        for sl in sorted(new_dir.glob("T*"))
+        if (sl / "cases.csv").is_file() and (new_dir / f"rest-{sl.name}" / "cases.csv").is_file()
+    ]
+    if not names:
+        return None
+    out: dict[str, Any] = {"periods_s": [float(n[1:]) for n in names]}
+    with tempfile.TemporaryDirectory() as tmp:
+        for grid in ("dashpot", "sourced"):
+            cases = Path(tmp) / grid
+            for n in names:
+                shutil.copytree(root / "cases" / n, cases / n)
+                if grid == "sourced":
+                    for sl in (new_dir / n, new_dir / f"rest-{n}"):
+                        _replace_rows(cases / n / "cases.csv", sl / "cases.csv", _key)
+            out[grid] = {
+                c["id"]: {"value": c.get("value"), "ci90": c.get("ci90"), "verdict": c["verdict"]}
+                for c in claims(read_slices(cases))
+            }
+    out["moved"] = [
+        k
+        for k, v in out["sourced"].items()
+        if v["verdict"] != out["dashpot"].get(k, {}).get("verdict")
+    ]
+    return out
 
 
 def merged_claims(root: Path, new_dir: Path) -> list[dict[str, Any]]:
@@ -202,39 +241,27 @@ def _replace_rows(target: Path, source: Path, key: Any) -> None:
         w.writerows(merged)
 
 
-def noise_column(root: Path) -> dict[str, Any] | None:
-    """The K = 3 subset's 350 km/h column with the sourced damper: per period the chosen
-    realizations' limit ratio against the committed K = 3 study's, and every claim of the
-    stored definition with the new column in place, beside the committed verdicts."""
-    from research.reproduction.definitions import STORED, label, reduce_definitions
+def _noise_exports(root: Path) -> dict[str, Path]:
+    """The K = 3 subset's 350 km/h column with the sourced damper, per measure definition:
+    the stored one's export (reference-train/noise-350/) and the others' remeasured exports
+    (reference-train/noise-350-defs/<label>/), where they exist."""
+    from research.reproduction.definitions import STORED, definitions, label
 
-    new = root / "reference-train" / "noise-350"
-    name = label(*STORED)
-    committed = root / "sensitivity" / "noise" / name
-    if not (new / "cases.csv").is_file() or not (committed / "cases.csv").is_file():
-        return None
-    old_rows, new_rows = _rows(committed / "cases.csv"), _rows(new / "cases.csv")
-    out: dict[str, Any] = {"slices": []}
-    for t in sorted({float(r["period_s"]) for r in new_rows}):
-        out["slices"].extend(
-            compare_slice(
-                [r for r in old_rows if float(r["period_s"]) == t],
-                [r for r in new_rows if float(r["period_s"]) == t],
-            )
+    out = {}
+    for d in definitions():
+        name = label(*d)
+        folder = (
+            root / "reference-train" / "noise-350"
+            if d == STORED
+            else root / "reference-train" / "noise-350-defs" / name
         )
-    with tempfile.TemporaryDirectory() as tmp:
-        work = Path(tmp) / name
-        shutil.copytree(committed, work)
-        _replace_rows(work / "cases.csv", new / "cases.csv", _key)
-        _replace_rows(
-            work / "realizations.csv",
-            new / "realizations.csv",
-            lambda r: (*_key(r), int(r["realization"])),
-        )
-        merged = reduce_definitions(Path(tmp))["definitions"][0]
-    before = json.loads((root / "definitions.json").read_text())
-    before_verdicts = next(d for d in before["definitions"] if d["label"] == name)["verdicts"]
-    out["claims"] = [
+        if (folder / "cases.csv").is_file():
+            out[name] = folder
+    return out
+
+
+def _claim_rows(merged: dict[str, Any], before_verdicts: dict[str, str]) -> list[dict[str, Any]]:
+    return [
         {
             "id": c["id"],
             "value": c.get("value"),
@@ -246,7 +273,83 @@ def noise_column(root: Path) -> dict[str, Any] | None:
         }
         for c in merged["claims"]
     ]
-    out["ranking"] = merged["ranking"]
+
+
+def remeasure_noise(source: Path, root: Path) -> None:
+    """Remeasure the K = 3 subset's 350 km/h column (``source``, its results file) under every
+    measure definition but the stored one (``rq remeasure``, no rerun) into
+    ``source``'s folder/noise-350-defs/<label>.h5 and export each to
+    ``root``/reference-train/noise-350-defs/<label>/ (skipping what exists)."""
+    from railquake_cli.results import read_results
+    from railquake_cli.results.export import write_csv
+    from railquake_cli.study.remeasure import remeasure
+    from research.reproduction.definitions import STORED, definitions, label, settings
+
+    work = source.parent / "noise-350-defs"
+    work.mkdir(parents=True, exist_ok=True)
+    for d in definitions():
+        if d == STORED:
+            continue
+        name = label(*d)
+        h5 = work / f"{name}.h5"
+        if not h5.exists():
+            remeasure(source, h5, settings(*d))
+        folder = root / "reference-train" / "noise-350-defs" / name
+        if not (folder / "cases.csv").is_file():
+            write_csv(read_results(h5), folder)
+        print(name, flush=True)
+
+
+def noise_column(root: Path) -> dict[str, Any] | None:
+    """The K = 3 subset's 350 km/h column with the sourced damper: per period the chosen
+    realizations' limit ratio against the committed K = 3 study's (stored definition), and,
+    for every measure definition whose export exists, every claim with the new column in
+    place beside the committed verdicts (``claims``: the stored definition's; ``definitions``:
+    each one's)."""
+    from research.reproduction.definitions import STORED, label, reduce_definitions
+
+    stored = label(*STORED)
+    news = _noise_exports(root)
+    committed_root = root / "sensitivity" / "noise"
+    if stored not in news or not (committed_root / stored / "cases.csv").is_file():
+        return None
+    old_rows, new_rows = (
+        _rows(committed_root / stored / "cases.csv"),
+        _rows(news[stored] / "cases.csv"),
+    )
+    out: dict[str, Any] = {"slices": []}
+    for t in sorted({float(r["period_s"]) for r in new_rows}):
+        out["slices"].extend(
+            compare_slice(
+                [r for r in old_rows if float(r["period_s"]) == t],
+                [r for r in new_rows if float(r["period_s"]) == t],
+            )
+        )
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, new in news.items():
+            work = Path(tmp) / name
+            shutil.copytree(committed_root / name, work)
+            _replace_rows(work / "cases.csv", new / "cases.csv", _key)
+            _replace_rows(
+                work / "realizations.csv",
+                new / "realizations.csv",
+                lambda r: (*_key(r), int(r["realization"])),
+            )
+        merged = {d["label"]: d for d in reduce_definitions(Path(tmp))["definitions"]}
+    before = {
+        d["label"]: d["verdicts"]
+        for d in json.loads((root / "definitions.json").read_text())["definitions"]
+    }
+    out["claims"] = _claim_rows(merged[stored], before[stored])
+    out["ranking"] = merged[stored]["ranking"]
+    out["definitions"] = [
+        {
+            "label": name,
+            "claims": _claim_rows(merged[name], before[name]),
+            "moved": [c["id"] for c in _claim_rows(merged[name], before[name]) if c["moved"]],
+        }
+        for name in merged
+    ]
     return out
 
 
@@ -298,11 +401,15 @@ def main(root: Path) -> dict[str, Any]:
                 }
             )
     doc["periods_rerun_s"] = sorted({s["period_s"] for s in doc["slices"]})
+    doc["one_train"] = one_train(root, new_dir)
     doc["noise_column"] = noise_column(root)
     return doc
 
 
 if __name__ == "__main__":
+    if len(sys.argv) == 4 and sys.argv[1] == "remeasure":
+        remeasure_noise(Path(sys.argv[2]), Path(sys.argv[3]))
+        sys.exit(0)
     root = Path(sys.argv[1] if len(sys.argv) > 1 else "docs/reproduction")
     out = main(root)
     (root / "reference-train" / "comparison.json").write_text(

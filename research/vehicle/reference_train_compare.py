@@ -384,7 +384,9 @@ def main(root: Path) -> dict[str, Any]:
             res,
             "the 350 and 400 km/h columns with crh2-liu2021-sditt-yaw, the rest crh2-liu2021"
             if not rest
-            else f"crh2-liu2021-sditt-yaw at 350-400 km/h, and at 100-300 km/h at T1 = {rest} s",
+            else "crh2-liu2021-sditt-yaw at 350-400 km/h, and at 100-300 km/h at T1 = "
+            + ", ".join(f"{t:g}" for t in rest)
+            + " s",
         )
         fig.savefig(new_dir / "paper-limits.png", dpi=110)
         for c in claims(res):

@@ -49,7 +49,7 @@ def test_rest_slices_are_what_the_exports_give() -> None:
 
 def test_same_case_in_two_studies_is_the_same_to_the_bit() -> None:
     """The lower-speed check (low-T0.9: 250 and 300 km/h) and the 100-300 km/h slice at
-    T1 = 0.9 s ran the same cases in two studies on different days: every exported column but
+    T1 = 0.9 s ran the same cases in two studies hours apart: every exported column but
     the wall time is identical."""
     low = NEW / "low-T0.9" / "cases.csv"
     rest = NEW / "rest-T0.9" / "cases.csv"

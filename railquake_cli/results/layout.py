@@ -26,6 +26,15 @@ from railquake_cli.results.schema import (
     safe_text,
 )
 
+CASE_FILTERS: dict[str, Any] = {
+    "compression": "gzip",
+    "compression_opts": 4,
+    "shuffle": True,
+    "fletcher32": True,
+}
+"""The HDF5 filters of every array over cases: gzip level 4 after byte shuffling, and a
+fletcher32 checksum per chunk (what the readers check, results/integrity.py)."""
+
 
 def record_columns(records: Sequence[Any]) -> dict[str, NDArray[Any]]:
     """The /records columns of RecordMeta-like objects (missing: "", -1 or NaN)."""
@@ -121,10 +130,7 @@ def create_layout(
             dtype=dtype,
             chunks=per_rec + extra,
             fillvalue=fill,
-            compression="gzip",
-            compression_opts=4,
-            shuffle=True,
-            fletcher32=True,
+            **CASE_FILTERS,
         )
         for axis in range(3):
             ds.dims[axis].attach_scale(scales[axis])
@@ -180,10 +186,7 @@ def create_layout(
             dtype=np.float32,
             chunks=(1, 1, 1, TRACK_CHUNK),
             fillvalue=np.nan,
-            compression="gzip",
-            compression_opts=4,
-            shuffle=True,
-            fletcher32=True,
+            **CASE_FILTERS,
         )
         for axis in range(3):
             ta.dims[axis].attach_scale(scales[axis])
@@ -213,10 +216,7 @@ def create_layout(
             dtype=np.float32,
             chunks=(1, 1, 1, 1, 1, TRACK_CHUNK),
             fillvalue=np.nan,
-            compression="gzip",
-            compression_opts=4,
-            shuffle=True,
-            fletcher32=True,
+            **CASE_FILTERS,
         )
         rt.attrs["components"] = np.array(REALIZATION_TRACK_COMPONENTS, dtype=h5py.string_dtype())
         rt.attrs["long_name"] = (

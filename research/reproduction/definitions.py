@@ -65,9 +65,12 @@ def settings(motion: str, processing: str, range_s: Sequence[float]) -> list[tup
     ]
 
 
-def remeasure_all(source: Path, work: Path, exports: Path, jobs: int = 1) -> list[dict[str, Any]]:
+def remeasure_all(
+    source: Path, work: Path, exports: Path, jobs: int = 1, include_stored: bool = True
+) -> list[dict[str, Any]]:
     """Remeasure ``source`` under every definition into ``work``/<label>.h5 (the stored one is
-    ``source`` itself) and export each to ``exports``/<label>/ (skipping what exists)."""
+    ``source`` itself; ``include_stored=False`` leaves its export out) and export each to
+    ``exports``/<label>/ (skipping what exists)."""
     from railquake_cli.results import read_results
     from railquake_cli.results.export import write_csv
     from railquake_cli.study.remeasure import remeasure
@@ -75,6 +78,8 @@ def remeasure_all(source: Path, work: Path, exports: Path, jobs: int = 1) -> lis
     work.mkdir(parents=True, exist_ok=True)
     log = []
     for motion, processing, range_s in definitions():
+        if not include_stored and (motion, processing, range_s) == STORED:
+            continue
         name = label(motion, processing, range_s)
         h5 = source if (motion, processing, range_s) == STORED else work / f"{name}.h5"
         t0 = time.perf_counter()

@@ -280,24 +280,14 @@ def remeasure_noise(source: Path, root: Path) -> None:
     measure definition but the stored one (``rq remeasure``, no rerun) into
     ``source``'s folder/noise-350-defs/<label>.h5 and export each to
     ``root``/reference-train/noise-350-defs/<label>/ (skipping what exists)."""
-    from railquake_cli.results import read_results
-    from railquake_cli.results.export import write_csv
-    from railquake_cli.study.remeasure import remeasure
-    from research.reproduction.definitions import STORED, definitions, label, settings
+    from research.reproduction.definitions import remeasure_all
 
-    work = source.parent / "noise-350-defs"
-    work.mkdir(parents=True, exist_ok=True)
-    for d in definitions():
-        if d == STORED:
-            continue
-        name = label(*d)
-        h5 = work / f"{name}.h5"
-        if not h5.exists():
-            remeasure(source, h5, settings(*d))
-        folder = root / "reference-train" / "noise-350-defs" / name
-        if not (folder / "cases.csv").is_file():
-            write_csv(read_results(h5), folder)
-        print(name, flush=True)
+    remeasure_all(
+        source,
+        source.parent / "noise-350-defs",
+        root / "reference-train" / "noise-350-defs",
+        include_stored=False,
+    )
 
 
 def noise_column(root: Path) -> dict[str, Any] | None:
@@ -342,14 +332,12 @@ def noise_column(root: Path) -> dict[str, Any] | None:
     }
     out["claims"] = _claim_rows(merged[stored], before[stored])
     out["ranking"] = merged[stored]["ranking"]
-    out["definitions"] = [
-        {
-            "label": name,
-            "claims": _claim_rows(merged[name], before[name]),
-            "moved": [c["id"] for c in _claim_rows(merged[name], before[name]) if c["moved"]],
-        }
-        for name in merged
-    ]
+    out["definitions"] = []
+    for name in merged:
+        rows = _claim_rows(merged[name], before[name])
+        out["definitions"].append(
+            {"label": name, "claims": rows, "moved": [c["id"] for c in rows if c["moved"]]}
+        )
     return out
 
 

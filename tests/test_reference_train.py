@@ -77,3 +77,54 @@ def test_yaw_coupling_directions() -> None:
     assert lim[(soft, 250.0)] < lim[(default, 250.0)] < lim[(sourced, 250.0)]
     for v in (150.0, 250.0):
         assert lim[("sourced, no blow-off", v)] == pytest.approx(lim[(sourced, v)], rel=0.02)
+
+
+GRID = NEW / "grid"
+
+
+def _grid_or_skip() -> None:
+    from research.vehicle.reference_train_grid import complete
+
+    if not complete(DOCS):
+        pytest.skip("the reference train's grid is not exported at every period yet")
+    assert (GRID / "claims.json").is_file(), "complete grid without its reduction (grid/)"
+
+
+def test_the_documents_reference_train_blocks_are_the_grids_reduction() -> None:
+    """docs/reproduction.md's generated blocks of the reference-train section (the verdict
+    counts, what moved, the claims, the leaders, the ranking beside the dashpot's) are what
+    the committed grid/ files give."""
+    from research.vehicle.reference_train_grid import BLOCKS, blocks, markers
+
+    _grid_or_skip()
+    text = (ROOT / "docs" / "reproduction.md").read_text(encoding="utf-8")
+    want = blocks(GRID, DOCS)
+    assert set(want) == set(BLOCKS)
+    for name, body in want.items():
+        begin, end = markers(name)
+        assert text.split(begin, 1)[1].split(end, 1)[0].strip() == body, name
+
+
+@pytest.mark.slow
+def test_the_reference_train_grid_is_the_reduction_of_the_committed_slices(tmp_path) -> None:
+    """grid/ is what the reproduction's reduction computes from the committed dashpot slices
+    with every case of the reference train's slices in their place (every period, both
+    column sets), and the grid holds every period and speed of the committed one."""
+    from tolerances import numbers_equal
+
+    from research.vehicle.reference_train_grid import reduce_grid
+
+    _grid_or_skip()
+    reduce_grid(DOCS, tmp_path, figures=False)
+    for name in ("claims.json", "leaders.json", "ranking.json", "sensitivity.json",
+                 "censoring.json", "subsets.json"):  # fmt: skip
+        numbers_equal(
+            json.loads((GRID / name).read_text()), json.loads((tmp_path / name).read_text()), name
+        )
+    for name in ("cov.csv", "limits.csv", "claims.csv"):
+        with (GRID / name).open(newline="") as a, (tmp_path / name).open(newline="") as b:
+            assert list(csv.reader(a)) == list(csv.reader(b)), name
+    ranking = json.loads((GRID / "ranking.json").read_text())
+    committed = json.loads((DOCS / "ranking.json").read_text())
+    assert ranking["periods_s"] == committed["periods_s"]
+    assert ranking["speeds_kmh"] == committed["speeds_kmh"]

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import csv
 import json
-import math
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +14,7 @@ import pytest
 pytest.importorskip("railquake_cli.model.run")
 
 from studies import run_study_text  # noqa: E402
+from tolerances import numbers_equal  # noqa: E402
 
 from railquake_cli.results import read_results  # noqa: E402
 from research.reproduction.claims import claims  # noqa: E402
@@ -103,21 +103,6 @@ def test_exported_slices_merge_back_exactly(tiny, tmp_path, runner):
     assert [c.get("value") for c in a] == [c.get("value") for c in b]
 
 
-def _numbers_equal(a, b, path=""):
-    if isinstance(a, dict):
-        assert set(a) == set(b), path
-        for k in a:
-            _numbers_equal(a[k], b[k], f"{path}.{k}")
-    elif isinstance(a, list):
-        assert len(a) == len(b), path
-        for i, (x, y) in enumerate(zip(a, b, strict=True)):
-            _numbers_equal(x, y, f"{path}[{i}]")
-    elif isinstance(a, float) and isinstance(b, (int, float)):
-        assert math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-12), path
-    else:
-        assert a == b, path
-
-
 def _csv(path):
     with open(path, newline="", encoding="utf-8") as fh:
         return list(csv.reader(fh))
@@ -145,7 +130,7 @@ def test_committed_reduction_matches_the_committed_slices(tmp_path):
         if name in done["written"]:
             names.append(name)
     for name in names:
-        _numbers_equal(
+        numbers_equal(
             json.loads((DOCS / name).read_text()), json.loads((tmp_path / name).read_text()), name
         )
     for name in ("cov.csv", "limits.csv", "claims.csv"):

@@ -66,3 +66,23 @@ def limit_matches(got_g: float, committed_g: float, margin: float, bracket_g: fl
     if got_g == committed_g:
         return True
     return margin < QP_VERDICT_MARGIN and abs(got_g - committed_g) <= bracket_g * (1 + 1e-12)
+
+
+def numbers_equal(a: object, b: object, path: str = "") -> None:
+    """Two JSON documents (a reduction's output) the same but for a float's last bits (relative
+    1e-9): a reduction recomputed from committed per-case tables sums in another order when numpy
+    picks another SIMD path."""
+    import math
+
+    if isinstance(a, dict):
+        assert isinstance(b, dict) and set(a) == set(b), path
+        for k in a:
+            numbers_equal(a[k], b[k], f"{path}.{k}")
+    elif isinstance(a, list):
+        assert isinstance(b, list) and len(a) == len(b), path
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            numbers_equal(x, y, f"{path}[{i}]")
+    elif isinstance(a, float) and isinstance(b, (int, float)):
+        assert math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-12), path
+    else:
+        assert a == b, path

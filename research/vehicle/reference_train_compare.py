@@ -11,14 +11,17 @@ Per period and speed: the cases' states, the per-case limit ratio new/dashpot (m
 cases in place of the dashpot's, where they exist, beside the committed verdicts.
 
 With the K = 3 subset's 350 km/h column rerun (docs/reproduction/reference-train/noise-350/,
-configs/reproduce-reference-train-noise.yaml): its cases against the committed K = 3 study's
+configs/reproduce-reference-train-noise.yaml) and, where run, its 150/250 km/h columns
+(noise-low/, configs/reproduce-reference-train-noise-low.yaml): their cases against the committed K = 3 study's
 (docs/reproduction/sensitivity/noise/absolute-none-0.02-4/, the stored definition) and that
 study's claims under every measure definition (the column remeasured, no rerun:
 reference-train/noise-350-defs/<definition>/), the ranking claims decided with the
-realizations resampled (research.reproduction.definitions), with the new column in place of
-the old.
+realizations resampled (research.reproduction.definitions), with the new columns in place of
+the old (reference-train/<column>-defs/<definition>/ holds a column remeasured).
 
     python -m research.vehicle.reference_train_compare remeasure out/reference-train/noise-350.h5 \\
+        docs/reproduction
+    python -m research.vehicle.reference_train_compare remeasure out/reference-train/noise-low.h5 \\
         docs/reproduction
     python -m research.vehicle.reference_train_compare docs/reproduction
 """
@@ -118,27 +121,18 @@ def one_train(root: Path, new_dir: Path) -> dict[str, Any] | None:
     the 100-300 km/h one both exported): on those periods alone, the sourced train's grid beside
     the dashpot's (the committed cases), so that no claim there mixes the trains."""
     from research.reproduction.claims import claims
-    from research.reproduction.exports import read_slices
+    from research.vehicle.reference_train_grid import grids, one_train_periods
 
-    names = [
-        sl.name
-        for sl in sorted(new_dir.glob("T*"))
-        if (sl / "cases.csv").is_file() and (new_dir / f"rest-{sl.name}" / "cases.csv").is_file()
-    ]
+    names = one_train_periods(root)
     if not names:
         return None
     out: dict[str, Any] = {"periods_s": [float(n[1:]) for n in names]}
     with tempfile.TemporaryDirectory() as tmp:
-        for grid in ("dashpot", "sourced"):
-            cases = Path(tmp) / grid
-            for n in names:
-                shutil.copytree(root / "cases" / n, cases / n)
-                if grid == "sourced":
-                    for sl in (new_dir / n, new_dir / f"rest-{n}"):
-                        _replace_rows(cases / n / "cases.csv", sl / "cases.csv", _key)
+        sourced, dashpot = grids(root, Path(tmp))
+        for grid, res in (("dashpot", dashpot), ("sourced", sourced)):
             out[grid] = {
                 c["id"]: {"value": c.get("value"), "ci90": c.get("ci90"), "verdict": c["verdict"]}
-                for c in claims(read_slices(cases))
+                for c in claims(res)
             }
     out["moved"] = [
         k
@@ -241,22 +235,29 @@ def _replace_rows(target: Path, source: Path, key: Any) -> None:
         w.writerows(merged)
 
 
-def _noise_exports(root: Path) -> dict[str, Path]:
-    """The K = 3 subset's 350 km/h column with the sourced damper, per measure definition:
-    the stored one's export (reference-train/noise-350/) and the others' remeasured exports
-    (reference-train/noise-350-defs/<label>/), where they exist."""
+#: the K = 3 subset's columns rerun with the sourced damper: the 350 km/h one
+#: (configs/reproduce-reference-train-noise.yaml) and the 150/250 km/h ones
+#: (configs/reproduce-reference-train-noise-low.yaml)
+NOISE_COLUMNS = ("noise-350", "noise-low")
+
+
+def _noise_exports(root: Path) -> dict[str, list[Path]]:
+    """The K = 3 subset's columns with the sourced damper (``NOISE_COLUMNS``), per measure
+    definition: the stored one's exports (reference-train/<column>/) and the others' remeasured
+    exports (reference-train/<column>-defs/<label>/), where they exist."""
     from research.reproduction.definitions import STORED, definitions, label
 
-    out = {}
+    out: dict[str, list[Path]] = {}
     for d in definitions():
         name = label(*d)
-        folder = (
-            root / "reference-train" / "noise-350"
-            if d == STORED
-            else root / "reference-train" / "noise-350-defs" / name
-        )
-        if (folder / "cases.csv").is_file():
-            out[name] = folder
+        for column in NOISE_COLUMNS:
+            folder = (
+                root / "reference-train" / column
+                if d == STORED
+                else root / "reference-train" / f"{column}-defs" / name
+            )
+            if (folder / "cases.csv").is_file():
+                out.setdefault(name, []).append(folder)
     return out
 
 
@@ -276,26 +277,28 @@ def _claim_rows(merged: dict[str, Any], before_verdicts: dict[str, str]) -> list
 
 
 def remeasure_noise(source: Path, root: Path) -> None:
-    """Remeasure the K = 3 subset's 350 km/h column (``source``, its results file) under every
-    measure definition but the stored one (``rq remeasure``, no rerun) into
-    ``source``'s folder/noise-350-defs/<label>.h5 and export each to
-    ``root``/reference-train/noise-350-defs/<label>/ (skipping what exists)."""
+    """Remeasure one of the K = 3 subset's rerun columns (``source``, its results file, e.g.
+    out/reference-train/noise-350.h5) under every measure definition but the stored one
+    (``rq remeasure``, no rerun) into ``source``'s folder/<stem>-defs/<label>.h5 and export each
+    to ``root``/reference-train/<stem>-defs/<label>/ (skipping what exists)."""
     from research.reproduction.definitions import remeasure_all
 
     remeasure_all(
         source,
-        source.parent / "noise-350-defs",
-        root / "reference-train" / "noise-350-defs",
+        source.parent / f"{source.stem}-defs",
+        root / "reference-train" / f"{source.stem}-defs",
         include_stored=False,
     )
 
 
 def noise_column(root: Path) -> dict[str, Any] | None:
-    """The K = 3 subset's 350 km/h column with the sourced damper: per period the chosen
-    realizations' limit ratio against the committed K = 3 study's (stored definition), and,
-    for every measure definition whose export exists, every claim with the new column in
-    place beside the committed verdicts (``claims``: the stored definition's; ``definitions``:
-    each one's)."""
+    """The K = 3 subset's columns rerun with the sourced damper (``NOISE_COLUMNS``: 350 km/h,
+    and 150/250 km/h where exported): per period and speed the chosen realizations' limit ratio
+    against the committed K = 3 study's (stored definition), and, for every measure definition
+    whose export exists, every claim with the new columns in place beside the committed
+    verdicts (``claims``: the stored definition's; ``definitions``: each one's, with the
+    ``columns`` merged, so a definition whose 150/250 km/h columns are not remeasured yet says
+    so)."""
     from research.reproduction.definitions import STORED, label, reduce_definitions
 
     stored = label(*STORED)
@@ -303,11 +306,9 @@ def noise_column(root: Path) -> dict[str, Any] | None:
     committed_root = root / "sensitivity" / "noise"
     if stored not in news or not (committed_root / stored / "cases.csv").is_file():
         return None
-    old_rows, new_rows = (
-        _rows(committed_root / stored / "cases.csv"),
-        _rows(news[stored] / "cases.csv"),
-    )
-    out: dict[str, Any] = {"slices": []}
+    old_rows = _rows(committed_root / stored / "cases.csv")
+    new_rows = [r for folder in news[stored] for r in _rows(folder / "cases.csv")]
+    out: dict[str, Any] = {"columns": [f.name for f in news[stored]], "slices": []}
     for t in sorted({float(r["period_s"]) for r in new_rows}):
         out["slices"].extend(
             compare_slice(
@@ -316,15 +317,16 @@ def noise_column(root: Path) -> dict[str, Any] | None:
             )
         )
     with tempfile.TemporaryDirectory() as tmp:
-        for name, new in news.items():
+        for name, folders in news.items():
             work = Path(tmp) / name
             shutil.copytree(committed_root / name, work)
-            _replace_rows(work / "cases.csv", new / "cases.csv", _key)
-            _replace_rows(
-                work / "realizations.csv",
-                new / "realizations.csv",
-                lambda r: (*_key(r), int(r["realization"])),
-            )
+            for new in folders:
+                _replace_rows(work / "cases.csv", new / "cases.csv", _key)
+                _replace_rows(
+                    work / "realizations.csv",
+                    new / "realizations.csv",
+                    lambda r: (*_key(r), int(r["realization"])),
+                )
         merged = {d["label"]: d for d in reduce_definitions(Path(tmp))["definitions"]}
     before = {
         d["label"]: d["verdicts"]
@@ -336,9 +338,20 @@ def noise_column(root: Path) -> dict[str, Any] | None:
     for name in merged:
         rows = _claim_rows(merged[name], before[name])
         out["definitions"].append(
-            {"label": name, "claims": rows, "moved": [c["id"] for c in rows if c["moved"]]}
+            {
+                "label": name,
+                "columns": [_column(f) for f in news[name]],
+                "claims": rows,
+                "moved": [c["id"] for c in rows if c["moved"]],
+            }
         )
     return out
+
+
+def _column(folder: Path) -> str:
+    """Which of ``NOISE_COLUMNS`` an export folder holds (reference-train/<column>/ or
+    reference-train/<column>-defs/<label>/)."""
+    return folder.name if folder.name in NOISE_COLUMNS else folder.parent.name.removesuffix("-defs")
 
 
 def main(root: Path) -> dict[str, Any]:
@@ -362,21 +375,30 @@ def main(root: Path) -> dict[str, Any]:
     if doc["slices"]:
         from research.reproduction.claims import claims
         from research.reproduction.figures import paper_limits_figure
+        from research.vehicle.reference_train_grid import complete as grid_complete
+        from research.vehicle.reference_train_grid import reduce_grid, update_document
 
         res = merged_results(root, new_dir)
         committed = {c["id"]: c for c in json.loads((root / "claims.json").read_text())}
         doc["leaders"] = merged_leaders(root, res)
         doc["thresholds"] = thresholds(root, res)
         rest = sorted({s["period_s"] for s in doc["rest_slices"]})
-        fig = paper_limits_figure(
-            res,
-            "the 350 and 400 km/h columns with crh2-liu2021-sditt-yaw, the rest crh2-liu2021"
-            if not rest
-            else "crh2-liu2021-sditt-yaw at 350-400 km/h, and at 100-300 km/h at T1 = "
-            + ", ".join(f"{t:g}" for t in rest)
-            + " s",
-        )
-        fig.savefig(new_dir / "paper-limits.png", dpi=110)
+        if grid_complete(root):
+            # one train at every period: the grid's own reduction, figures and document blocks
+            # (reference_train_grid); the merged figure would be its figures/paper-limits.png
+            reduce_grid(root)
+            update_document(root.parent / "reproduction.md", new_dir / "grid", root)
+            (new_dir / "paper-limits.png").unlink(missing_ok=True)
+        else:
+            fig = paper_limits_figure(
+                res,
+                "the 350 and 400 km/h columns with crh2-liu2021-sditt-yaw, the rest crh2-liu2021"
+                if not rest
+                else "crh2-liu2021-sditt-yaw at 350-400 km/h, and at 100-300 km/h at T1 = "
+                + ", ".join(f"{t:g}" for t in rest)
+                + " s",
+            )
+            fig.savefig(new_dir / "paper-limits.png", dpi=110)
         for c in claims(res):
             old = committed.get(c["id"], {})
             doc["claims"].append(

@@ -376,7 +376,7 @@ def main(root: Path) -> dict[str, Any]:
         from research.reproduction.claims import claims
         from research.reproduction.figures import paper_limits_figure
         from research.vehicle.reference_train_grid import complete as grid_complete
-        from research.vehicle.reference_train_grid import reduce_grid, update_document
+        from research.vehicle.reference_train_grid import reduce_grid
 
         res = merged_results(root, new_dir)
         committed = {c["id"]: c for c in json.loads((root / "claims.json").read_text())}
@@ -386,8 +386,7 @@ def main(root: Path) -> dict[str, Any]:
         if grid_complete(root):
             # one train at every period: the grid's own reduction, figures and document blocks
             # (reference_train_grid); the merged figure would be its figures/paper-limits.png
-            reduce_grid(root)
-            update_document(root.parent / "reproduction.md", new_dir / "grid", root)
+            reduce_grid(root)  # the document's blocks once comparison.json is written
             (new_dir / "paper-limits.png").unlink(missing_ok=True)
         else:
             fig = paper_limits_figure(
@@ -427,6 +426,10 @@ if __name__ == "__main__":
     (root / "reference-train" / "comparison.json").write_text(
         json.dumps(out, indent=1, ensure_ascii=False, default=float) + "\n", encoding="utf-8"
     )
+    from research.vehicle.reference_train_grid import complete, update_document
+
+    if complete(root):
+        update_document(root.parent / "reproduction.md", root / "reference-train" / "grid", root)
     moved = [c["id"] for c in out["claims"] if c["moved"]]
     noise = out["noise_column"]
     noise_moved = None if noise is None else [c["id"] for c in noise["claims"] if c["moved"]]

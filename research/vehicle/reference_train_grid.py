@@ -35,7 +35,7 @@ def markers(table: str) -> tuple[str, str]:
     )
 
 
-BLOCKS = ("summary", "moved", "claims", "leaders", "sensitivity")
+BLOCKS = ("summary", "ratios", "limits", "moved", "claims", "leaders", "sensitivity")
 
 
 def one_train_periods(root: Path) -> list[str]:
@@ -126,9 +126,87 @@ def summary_markdown(
     )
 
 
+def _ratio_cell(s: dict[str, Any]) -> str:
+    """A speed's limit ratio reference / dashpot: median (90 % interval), how many cases lower
+    and how many the dashpot's train had unsafe at zero."""
+    r = s["limit_ratio"]
+    if not r.get("cases"):
+        return "—"
+    cell = f"{r['median_ratio']:.2f} ({r['ci90'][0]:.2f}–{r['ci90'][1]:.2f})"
+    if r["ci90"][1] < 1:  # lower beyond the records' noise
+        cell = f"**{cell}**"
+    notes = []
+    if r["lower"]:
+        notes.append(f"{r['lower']} of {r['cases']} lower")
+    unsafe = s["states_dashpot"].get("unsafe_at_zero", 0)
+    if unsafe:
+        notes.append(f"{unsafe} unsafe at zero before")
+    return cell + (f"; {', '.join(notes)}" if notes else "")
+
+
+def ratios_markdown(comparison: dict[str, Any]) -> str:
+    """Per period and speed, the limit ratio of the reference train to the dashpot's train
+    (``comparison.json``'s ``slices`` and ``rest_slices``: per case, median and 90 %
+    record-bootstrap interval)."""
+    rows = [*comparison["rest_slices"], *comparison["slices"]]
+    speeds = sorted({s["speed_kmh"] for s in rows})
+    cells = {(s["period_s"], s["speed_kmh"]): s for s in rows}
+    lines = [
+        "| T1 | " + " | ".join(f"{v:g} km/h" for v in speeds) + " |",
+        "|---|" + "---|" * len(speeds),
+    ]
+    for t in sorted({s["period_s"] for s in rows}):
+        lines.append(
+            f"| {t:g} s | "
+            + " | ".join(_ratio_cell(cells[(t, v)]) if (t, v) in cells else "—" for v in speeds)
+            + " |"
+        )
+    return "\n".join(lines)
+
+
+def _limits(path: Path) -> dict[tuple[str, float, float], dict[str, str]]:
+    import csv
+
+    with path.open(newline="", encoding="utf-8") as f:
+        return {
+            (r["measure"], float(r["period_s"]), float(r["speed_kmh"])): r
+            for r in csv.DictReader(f)
+        }
+
+
+def limits_markdown(grid: Path, root: Path) -> str:
+    """The limits of the paper's Eq. 8 measures (each at its band's periods), the minimum over
+    the records per speed, the reference train's beside the dashpot's train's (``limits.csv``
+    of ``grid`` and of the committed reduction)."""
+    from research.reproduction.paper import PAPER_BANDS
+
+    new, old = _limits(grid / "limits.csv"), _limits(root / "limits.csv")
+    speeds = sorted({k[2] for k in new})
+    periods = sorted({k[1] for k in new})
+
+    def cell(key: tuple[str, float, float]) -> str:
+        a, b = new[key]["min_over_records"], old[key]["min_over_records"]
+        return f"{float(a):.3g} ({float(b):.3g})" if a and b else "—"
+
+    lines = [
+        "| measure, T1 | " + " | ".join(f"{v:g} km/h" for v in speeds) + " |",
+        "|---|" + "---|" * len(speeds),
+    ]
+    for lo, hi, m in PAPER_BANDS:
+        unit = next(r["unit"] for k, r in new.items() if k[0] == m)
+        for t in periods:
+            if lo - 1e-9 <= t <= hi + 1e-9:
+                lines.append(
+                    f"| {m} [{unit}], {t:g} s | "
+                    + " | ".join(cell((m, t, v)) for v in speeds)
+                    + " |"
+                )
+    return "\n".join(lines)
+
+
 def blocks(grid: Path, root: Path) -> dict[str, str]:
-    """The generated blocks (``BLOCKS``) from the reduced files under ``grid`` and the
-    committed ``root``/claims.json."""
+    """The generated blocks (``BLOCKS``) from the reduced files under ``grid``, the comparison
+    (``grid``'s folder/comparison.json) and the committed ``root``/claims.json, limits.csv."""
     import json
 
     from research.reproduction.document import (
@@ -144,6 +222,8 @@ def blocks(grid: Path, root: Path) -> dict[str, str]:
     leaders = load(grid / "leaders.json")
     return {
         "summary": summary_markdown(committed, sourced, leaders),
+        "ratios": ratios_markdown(load(grid.parent / "comparison.json")),
+        "limits": limits_markdown(grid, root),
         "moved": moved_markdown(committed, sourced),
         "claims": claims_markdown(sourced),
         "leaders": leaders_markdown(leaders),

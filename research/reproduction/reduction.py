@@ -55,8 +55,11 @@ def reduce_reproduction(
     seed: int = 0,
     sensitivities: Sequence[tuple[str, str, Any]] = (),
     realizations: Any | None = None,
+    study_name: str = "reference (period slices)",
+    results_label: str = "the merged period slices (cases/T*/)",
 ) -> dict[str, Any]:
-    """Write the reduced results of the reproduction into ``out_dir``: ``cov.csv`` (COV with
+    """Write the reduced results of the reproduction into ``out_dir`` (``study_name`` names the
+    study in the figures' captions, ``results_label`` the results in ``ranking.json``): ``cov.csv`` (COV with
     the 90 % BCa interval of ``rq rank`` per speed, period and measure), ``ranking.json`` (the
     ``rq rank --json`` document), ``limits.csv`` (per speed, period and measure: the paper's
     limit — the minimum over records —, the 5 % and 50 % quantiles, records used),
@@ -74,7 +77,7 @@ def reduce_reproduction(
     out.mkdir(parents=True, exist_ok=True)
     red = reduce_results(res, n_bootstrap=n_bootstrap, seed=seed)
     rank = rank_document(res, red, 3)
-    rank["results"] = "the merged period slices (cases/T*/)"  # not a machine's path
+    rank["results"] = results_label  # not a machine's path
     (out / "ranking.json").write_text(json.dumps(plain(rank), indent=1) + "\n")
     rows = []
     for m in res.measures:
@@ -150,7 +153,7 @@ def reduce_reproduction(
         fig_dir.mkdir(exist_ok=True)
         points, distance_label, _ = selection_chart_data(res)
         bins = PAPER_BINS  # the paper's cloud chart (its Fig. 5), to show what the set covers
-        caption = plots.study_caption("reference (period slices)", [r.source for r in res.records])
+        caption = plots.study_caption(study_name, [r.source for r in res.records])
         for name, fig in plots.build_figures(
             red, points, bins, None, "reference", distance_label, caption
         ):

@@ -80,7 +80,13 @@ def reduce_grid(root: Path, out: Path | None = None, figures: bool = True) -> di
     with tempfile.TemporaryDirectory() as tmp:
         sourced, dashpot = grids(root, Path(tmp))
         return reduce_reproduction(
-            sourced, out, figures=figures, sensitivities=[(DASHPOT, DASHPOT_CHANGES, dashpot)]
+            sourced,
+            out,
+            figures=figures,
+            sensitivities=[(DASHPOT, DASHPOT_CHANGES, dashpot)],
+            study_name="reference train crh2-liu2021-sditt-yaw (period slices)",
+            results_label="the merged period slices (cases/T*/) with every case of "
+            "reference-train/T*/ and rest-T*/ in place",
         )
 
 

@@ -128,3 +128,22 @@ def test_the_reference_train_grid_is_the_reduction_of_the_committed_slices(tmp_p
     committed = json.loads((DOCS / "ranking.json").read_text())
     assert ranking["periods_s"] == committed["periods_s"]
     assert ranking["speeds_kmh"] == committed["speeds_kmh"]
+
+
+def test_first_coupling_form_slice_is_the_kept_forms_limits() -> None:
+    """The 350/400 km/h slice at T1 = 0.3 s ran with the Maxwell element's first coupling form;
+    eight of its cases rerun with the form kept (form-check-T0.3/) have the same limits, every
+    measure of the limit state within two float32 ulps (the bridge feels the train's forces) and
+    max Q/P at the limit within 1e-4."""
+    from tolerances import MEASURE_RTOL
+
+    check = _rows(NEW / "form-check-T0.3" / "cases.csv")
+    committed = {(r["record"], r["speed_kmh"]): r for r in _rows(NEW / "T0.3" / "cases.csv")}
+    assert len(check) == 8
+    for r in check:
+        c = committed[(r["record"], r["speed_kmh"])]
+        assert r["state"] == c["state"] == "done"
+        assert r["limit_pga_g"] == c["limit_pga_g"]
+        for m in ("PA_g", "PV_m/s", "PD_m", "Sa0.2_g", "PSD_m", "VSI_m", "HI_m", "AI_m/s"):
+            assert float(r[m]) == pytest.approx(float(c[m]), rel=MEASURE_RTOL), m
+        assert abs(float(r["max_qp_at_limit"]) - float(c["max_qp_at_limit"])) < 1e-4

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from railquake_cli.results import CASE_UNSAFE_AT_ZERO
 from research.reproduction.paper import PAPER_BANDS, PAPER_MEASURES, PAPER_WINNERS, SPECTRAL
 from research.reproduction.stats import (
     N_BOOT,
@@ -149,10 +150,12 @@ def claims(res: Any, n_boot: int = N_BOOT, seed: int = SEED) -> list[dict[str, A
             # track (docs/reproduction.md): is the growth the earthquake's or the track's?
             xs = x[sel]
             b = boot(lambda w: float(np.nanmean(slope(xs, record_cov(w[:, sel]), axis=0))))
+            unsafe = int(np.count_nonzero(np.asarray(res.state)[:, ~sel] == CASE_UNSAFE_AT_ZERO))
             add("C1b", "COV grows with train speed, below 400 km/h",
                 "the same slope over the speeds below 400 km/h", b,
                 side_verdict(float(b["lo"]), float(b["hi"]), ">"),
-                "at 400 km/h the train nears or exceeds Q/P = 0.8 without earthquake")  # fmt: skip
+                "at 400 km/h the train nears or exceeds Q/P = 0.8 without earthquake" if unsafe
+                else "no case at 400 km/h is unsafe at zero: the claim without the top speed")  # fmt: skip
     # C2: most COVs > 0.25, many > 0.5, some > 1.0
     b = boot(lambda w: float(np.nanmean(record_cov(w) > 0.25)))
     add("C2a", "most COVs are greater than 0.25 (Section 4, conclusion 1)",

@@ -1,7 +1,7 @@
 # The K = 3 subset's 150 and 250 km/h columns (configs/reproduce-noise.yaml) with the reference
 # train's yaw damper as a sourced Maxwell element (train preset crh2-liu2021-sditt-yaw), so that
 # with its 350 km/h column (configs/reproduce-reference-train-noise.yaml) the whole subset is one
-# train (docs/reproduction.md, "The reference train at 350 and 400 km/h"): the 44 far-field
+# train (docs/reproduction.md, "The reference train at every speed"): the 44 far-field
 # components × 150, 250 km/h × T1 = 0.3, 0.9, 1.5 s = 264 cases × 3 irregularity realizations,
 # about 2 h on 2 cores. Run by `bash research/vehicle/reference_train_noise.sh low` (resumable),
 # exported to docs/reproduction/reference-train/noise-low/.

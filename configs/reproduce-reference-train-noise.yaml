@@ -1,6 +1,6 @@
 # The K = 3 subset's 350 km/h column (configs/reproduce-noise.yaml) with the reference train's
 # yaw damper as a sourced Maxwell element (train preset crh2-liu2021-sditt-yaw; docs/
-# reproduction.md, "The reference train at 350 and 400 km/h"): the 44 far-field components ×
+# reproduction.md, "The reference train at every speed"): the 44 far-field components ×
 # 350 km/h × T1 = 0.3, 0.9, 1.5 s = 132 cases × 3 irregularity realizations, about 1 h on 2
 # cores. Run by research/vehicle/reference_train_noise.sh (resumable), exported to
 # docs/reproduction/reference-train/noise-350/.

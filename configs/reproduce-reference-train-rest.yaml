@@ -1,11 +1,11 @@
 # The rest of the reference study's grid, 100-300 km/h, with the reference train's yaw damper as
 # a sourced Maxwell element (train preset crh2-liu2021-sditt-yaw), so that with
 # configs/reproduce-reference-train.yaml (350 and 400 km/h) the whole grid is one train: the
-# sourced damper raises the limits at 250 and 300 km/h too (docs/reproduction.md, "The reference
-# train at 350 and 400 km/h"), so the limit-trend claims of a grid mixing the two trains measure
+# sourced damper moves the limits at 100-300 km/h too (docs/reproduction.md, "The reference
+# train at every speed"), so the limit-trend claims of a grid mixing the two trains would measure
 # the change of train.
 #
-# Size: 44 x 5 x 10 = 2200 cases, about 4 h on 2 cores (20-28 min a slice). Run in period slices by
+# Size: 44 x 5 x 10 = 2200 cases, about 4 h on 2 cores (19-33 min a slice). Run in period slices by
 #   bash research/vehicle/reference_train_rest.sh
 # (resumable; each complete slice exported to docs/reproduction/reference-train/rest-T<period>/).
 name: reference-train-rest

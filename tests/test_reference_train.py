@@ -1,5 +1,5 @@
 """The reference train with the sourced yaw damper (docs/reproduction.md, "The reference train at
-350 and 400 km/h"): what comparison.json states per slice is what the committed exports give,
+every speed"): what comparison.json states per slice is what the committed exports give,
 the same case run in two studies is the same to the bit, and the five-damper study of
 docs/vehicle/yaw-coupling.json says what the docs read from it."""
 

@@ -1,5 +1,5 @@
 """What the reference train's sourced yaw damper moves (docs/reproduction.md, "The reference
-train at 350 and 400 km/h"): the exported slices of configs/reproduce-reference-train.yaml
+train at every speed"): the exported slices of configs/reproduce-reference-train.yaml
 (docs/reproduction/reference-train/T<period>/) and, where run, of its 100-300 km/h columns
 (configs/reproduce-reference-train-rest.yaml, rest-T<period>/) against the committed grid's
 cases at the same speeds (docs/reproduction/cases/T<period>/), and the lower-speed check

@@ -1,6 +1,6 @@
 """The reproduction's grid with the reference train (crh2-liu2021-sditt-yaw, the sourced yaw
 damper) at every speed, reduced as the committed grid is (docs/reproduction.md, "The reference
-train at 350 and 400 km/h"): the committed cases (docs/reproduction/cases/T<period>/) with every
+train at every speed"): the committed cases (docs/reproduction/cases/T<period>/) with every
 case of the reference train's slices in their place (reference-train/T<period>/ at 350/400
 km/h, reference-train/rest-T<period>/ at 100-300 km/h), on the periods where both slices are
 exported, through the reproduction's own reduction (research.reproduction.reduction: the COVs,

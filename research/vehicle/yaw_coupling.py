@@ -1,5 +1,5 @@
 """Why the sourced yaw damper lowers the limits at low speed and raises them at high speed
-(docs/reproduction.md, "The reference train at 350 and 400 km/h"): ``rq threshold`` on one sine
+(docs/reproduction.md, "The reference train at every speed"): ``rq threshold`` on one sine
 (1.0 Hz, the bridge's T1 = 0.1 s, the reference method: 8 cars, Q/P 0.8, bisection of 8 halvings
 on [0, 1 g]) at 150 and 250 km/h with Table 3's CRH2 and five yaw dampers:
 

@@ -2,7 +2,7 @@
 # sourced Maxwell element (train preset crh2-liu2021-sditt-yaw: Table 3's CRH2 with the CRH380A's
 # yaw damper as its source publishes it) in place of the tuned linear dashpot of crh2-liu2021,
 # which hunts on the quiet bridge from 380 km/h (docs/model-vehicle.md, "The reference train";
-# docs/reproduction.md, "The reference train at 350 and 400 km/h").
+# docs/reproduction.md, "The reference train at every speed").
 #
 # Size: 44 × 2 × 10 = 880 cases. Run in period slices by
 #   bash research/vehicle/reference_train.sh

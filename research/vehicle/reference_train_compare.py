@@ -47,7 +47,7 @@ def _rows(path: Path) -> list[dict[str, str]]:
         return list(csv.DictReader(f))
 
 
-def _key(r: dict[str, str]) -> tuple[str, float, float]:
+def case_key(r: dict[str, str]) -> tuple[str, float, float]:
     return r["record"], float(r["speed_kmh"]), float(r["period_s"])
 
 
@@ -69,7 +69,7 @@ def _ratio_summary(pairs: list[tuple[float, float]]) -> dict[str, Any]:
 
 
 def compare_slice(old_rows: list[dict[str, str]], new_rows: list[dict[str, str]]) -> list[dict]:
-    old = {_key(r): r for r in old_rows}
+    old = {case_key(r): r for r in old_rows}
     out = []
     speeds = sorted({float(r["speed_kmh"]) for r in new_rows})
     for v in speeds:
@@ -81,7 +81,7 @@ def compare_slice(old_rows: list[dict[str, str]], new_rows: list[dict[str, str]]
         for r in new_rows:
             if float(r["speed_kmh"]) != v:
                 continue
-            o = old[_key(r)]
+            o = old[case_key(r)]
             states_old[o["state"]] = states_old.get(o["state"], 0) + 1
             states_new[r["state"]] = states_new.get(r["state"], 0) + 1
             if o["state"] == "done" and r["state"] == "done":
@@ -112,7 +112,7 @@ def merged_results(root: Path, new_dir: Path) -> Any:
         for sl in [*sorted(new_dir.glob("T*")), *sorted(new_dir.glob("rest-T*"))]:
             if (sl / "cases.csv").is_file():
                 target = cases / sl.name.removeprefix("rest-") / "cases.csv"
-                _replace_rows(target, sl / "cases.csv", _key)
+                replace_rows(target, sl / "cases.csv", case_key)
         return read_slices(cases)
 
 
@@ -222,7 +222,7 @@ def thresholds(root: Path, res: Any) -> list[dict[str, Any]]:
     return out
 
 
-def _replace_rows(target: Path, source: Path, key: Any) -> None:
+def replace_rows(target: Path, source: Path, key: Any) -> None:
     """Rewrite the CSV ``target`` with each row whose ``key`` is in ``source`` taken from there
     (``target``'s columns; a column ``source`` lacks keeps ``target``'s value)."""
     old = _rows(target)
@@ -321,11 +321,11 @@ def noise_column(root: Path) -> dict[str, Any] | None:
             work = Path(tmp) / name
             shutil.copytree(committed_root / name, work)
             for new in folders:
-                _replace_rows(work / "cases.csv", new / "cases.csv", _key)
-                _replace_rows(
+                replace_rows(work / "cases.csv", new / "cases.csv", case_key)
+                replace_rows(
                     work / "realizations.csv",
                     new / "realizations.csv",
-                    lambda r: (*_key(r), int(r["realization"])),
+                    lambda r: (*case_key(r), int(r["realization"])),
                 )
         merged = {d["label"]: d for d in reduce_definitions(Path(tmp))["definitions"]}
     before = {

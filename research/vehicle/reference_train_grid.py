@@ -58,7 +58,7 @@ def complete(root: Path) -> bool:
 def grids(root: Path, tmp: Path) -> tuple[Any, Any]:
     """(the reference train's grid, the dashpot train's) on ``one_train_periods``."""
     from research.reproduction.exports import read_slices
-    from research.vehicle.reference_train_compare import _key, _replace_rows
+    from research.vehicle.reference_train_compare import case_key, replace_rows
 
     names = one_train_periods(root)
     for grid in ("dashpot", "sourced"):
@@ -66,7 +66,7 @@ def grids(root: Path, tmp: Path) -> tuple[Any, Any]:
             shutil.copytree(root / "cases" / n, tmp / grid / n)
             if grid == "sourced":
                 for sl in (root / "reference-train" / n, root / "reference-train" / f"rest-{n}"):
-                    _replace_rows(tmp / grid / n / "cases.csv", sl / "cases.csv", _key)
+                    replace_rows(tmp / grid / n / "cases.csv", sl / "cases.csv", case_key)
     return read_slices(tmp / "sourced"), read_slices(tmp / "dashpot")
 
 
@@ -91,12 +91,16 @@ def reduce_grid(root: Path, out: Path | None = None, figures: bool = True) -> di
 
 
 def _cell(c: dict[str, Any] | None) -> str:
-    from research.reproduction.document import _num
-
     if c is None:
         return "—"
     value = c.get("value")
-    return f"{_num(value)}, *{c['verdict']}*" if value is not None else f"*{c['verdict']}*"
+    if value is None:
+        return f"*{c['verdict']}*"
+    return (
+        f"{value:.3g}, *{c['verdict']}*"
+        if isinstance(value, float)
+        else f"{value}, *{c['verdict']}*"
+    )
 
 
 def moved_markdown(committed: Sequence[dict[str, Any]], sourced: Sequence[dict[str, Any]]) -> str:

@@ -469,3 +469,17 @@ def test_train_show_gives_the_modes_of_model_vehicle_md(runner):
     assert (
         "body lower sway 0.339 Hz" in runner.invoke(cli, ["train", "show", "crh2-liu2021"]).stdout
     )
+
+
+def test_usage_md_lists_every_preset_with_its_running_range():
+    """docs/usage.md's preset table (section 9) names every packaged preset, with the running
+    range the preset states."""
+    text = (Path(__file__).resolve().parents[1] / "docs" / "usage.md").read_text(encoding="utf-8")
+    table = text.split("| preset | what | running range |", 1)[1].split("\n\n", 1)[0]
+    rows = {}
+    for line in table.strip().splitlines()[1:]:
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        rows[cells[0].split("`")[1]] = cells[-1]
+    assert sorted(rows) == sorted(preset_names())
+    for name, cell in rows.items():
+        assert cell == f"{load_preset(name).running_range_kmh:g} km/h", name

@@ -28,7 +28,6 @@ the old (reference-train/<column>-defs/<definition>/ holds a column remeasured).
 
 from __future__ import annotations
 
-import csv
 import json
 import shutil
 import sys
@@ -38,17 +37,10 @@ from typing import Any
 
 import numpy as np
 
+from research.vehicle.reference_train_grid import case_key, read_rows, replace_rows
+
 N_BOOT = 2000
 SEED = 0
-
-
-def _rows(path: Path) -> list[dict[str, str]]:
-    with path.open(newline="", encoding="utf-8") as f:
-        return list(csv.DictReader(f))
-
-
-def case_key(r: dict[str, str]) -> tuple[str, float, float]:
-    return r["record"], float(r["speed_kmh"]), float(r["period_s"])
 
 
 def _ratio_summary(pairs: list[tuple[float, float]]) -> dict[str, Any]:
@@ -222,19 +214,6 @@ def thresholds(root: Path, res: Any) -> list[dict[str, Any]]:
     return out
 
 
-def replace_rows(target: Path, source: Path, key: Any) -> None:
-    """Rewrite the CSV ``target`` with each row whose ``key`` is in ``source`` taken from there
-    (``target``'s columns; a column ``source`` lacks keeps ``target``'s value)."""
-    old = _rows(target)
-    header = list(old[0])
-    new = {key(r): r for r in _rows(source)}
-    merged = [{h: new[key(r)].get(h, r[h]) for h in header} if key(r) in new else r for r in old]
-    with target.open("w", newline="", encoding="utf-8") as f:
-        w = csv.DictWriter(f, fieldnames=header)
-        w.writeheader()
-        w.writerows(merged)
-
-
 #: the K = 3 subset's columns rerun with the sourced damper: the 350 km/h one
 #: (configs/reproduce-reference-train-noise.yaml) and the 150/250 km/h ones
 #: (configs/reproduce-reference-train-noise-low.yaml)
@@ -261,7 +240,9 @@ def _noise_exports(root: Path) -> dict[str, list[Path]]:
     return out
 
 
-def _claim_rows(merged: dict[str, Any], before_verdicts: dict[str, str]) -> list[dict[str, Any]]:
+def _claimread_rows(
+    merged: dict[str, Any], before_verdicts: dict[str, str]
+) -> list[dict[str, Any]]:
     return [
         {
             "id": c["id"],
@@ -306,8 +287,8 @@ def noise_column(root: Path) -> dict[str, Any] | None:
     committed_root = root / "sensitivity" / "noise"
     if stored not in news or not (committed_root / stored / "cases.csv").is_file():
         return None
-    old_rows = _rows(committed_root / stored / "cases.csv")
-    new_rows = [r for folder in news[stored] for r in _rows(folder / "cases.csv")]
+    old_rows = read_rows(committed_root / stored / "cases.csv")
+    new_rows = [r for folder in news[stored] for r in read_rows(folder / "cases.csv")]
     out: dict[str, Any] = {"columns": [f.name for f in news[stored]], "slices": []}
     for t in sorted({float(r["period_s"]) for r in new_rows}):
         out["slices"].extend(
@@ -332,11 +313,11 @@ def noise_column(root: Path) -> dict[str, Any] | None:
         d["label"]: d["verdicts"]
         for d in json.loads((root / "definitions.json").read_text())["definitions"]
     }
-    out["claims"] = _claim_rows(merged[stored], before[stored])
+    out["claims"] = _claimread_rows(merged[stored], before[stored])
     out["ranking"] = merged[stored]["ranking"]
     out["definitions"] = []
     for name in merged:
-        rows = _claim_rows(merged[name], before[name])
+        rows = _claimread_rows(merged[name], before[name])
         out["definitions"].append(
             {
                 "label": name,
@@ -359,18 +340,18 @@ def main(root: Path) -> dict[str, Any]:
     doc: dict[str, Any] = {"slices": [], "low_speed_check": None, "claims": []}
     for sl in sorted(new_dir.glob("T*")):
         if (sl / "cases.csv").is_file():
-            old = _rows(root / "cases" / sl.name / "cases.csv")
-            doc["slices"].extend(compare_slice(old, _rows(sl / "cases.csv")))
+            old = read_rows(root / "cases" / sl.name / "cases.csv")
+            doc["slices"].extend(compare_slice(old, read_rows(sl / "cases.csv")))
     # the 100-300 km/h columns (configs/reproduce-reference-train-rest.yaml), where run
     doc["rest_slices"] = []
     for sl in sorted(new_dir.glob("rest-T*")):
         if (sl / "cases.csv").is_file():
-            old = _rows(root / "cases" / sl.name.removeprefix("rest-") / "cases.csv")
-            doc["rest_slices"].extend(compare_slice(old, _rows(sl / "cases.csv")))
+            old = read_rows(root / "cases" / sl.name.removeprefix("rest-") / "cases.csv")
+            doc["rest_slices"].extend(compare_slice(old, read_rows(sl / "cases.csv")))
     low = new_dir / "low-T0.9" / "cases.csv"
     if low.is_file():
         doc["low_speed_check"] = compare_slice(
-            _rows(root / "cases" / "T0.9" / "cases.csv"), _rows(low)
+            read_rows(root / "cases" / "T0.9" / "cases.csv"), read_rows(low)
         )
     if doc["slices"]:
         from research.reproduction.claims import claims
@@ -384,9 +365,10 @@ def main(root: Path) -> dict[str, Any]:
         doc["thresholds"] = thresholds(root, res)
         rest = sorted({s["period_s"] for s in doc["rest_slices"]})
         if grid_complete(root):
-            # one train at every period: the grid's own reduction, figures and document blocks
-            # (reference_train_grid); the merged figure would be its figures/paper-limits.png
-            reduce_grid(root)  # the document's blocks once comparison.json is written
+            # one train at every period: the grid's own reduction and figures (its
+            # figures/paper-limits.png is the merged figure); the document's blocks are written
+            # once comparison.json is
+            reduce_grid(root)
             (new_dir / "paper-limits.png").unlink(missing_ok=True)
         else:
             fig = paper_limits_figure(

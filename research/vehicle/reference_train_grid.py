@@ -16,6 +16,7 @@ blocks are written once every period is in).
 
 from __future__ import annotations
 
+import csv
 import shutil
 import tempfile
 from collections.abc import Sequence
@@ -38,6 +39,30 @@ def markers(table: str) -> tuple[str, str]:
 BLOCKS = ("summary", "ratios", "limits", "moved", "claims", "leaders", "sensitivity")
 
 
+def read_rows(path: Path) -> list[dict[str, str]]:
+    """An exported CSV's rows (``rq export --csv``: cases.csv, records.csv; limits.csv)."""
+    with path.open(newline="", encoding="utf-8") as f:
+        return list(csv.DictReader(f))
+
+
+def case_key(r: dict[str, str]) -> tuple[str, float, float]:
+    """A case row's (record, speed, period), the key a case has in every study."""
+    return r["record"], float(r["speed_kmh"]), float(r["period_s"])
+
+
+def replace_rows(target: Path, source: Path, key: Any) -> None:
+    """Rewrite the CSV ``target`` with each row whose ``key`` is in ``source`` taken from there
+    (``target``'s columns; a column ``source`` lacks keeps ``target``'s value)."""
+    old = read_rows(target)
+    header = list(old[0])
+    new = {key(r): r for r in read_rows(source)}
+    merged = [{h: new[key(r)].get(h, r[h]) for h in header} if key(r) in new else r for r in old]
+    with target.open("w", newline="", encoding="utf-8") as f:
+        w = csv.DictWriter(f, fieldnames=header)
+        w.writeheader()
+        w.writerows(merged)
+
+
 def one_train_periods(root: Path) -> list[str]:
     """The slice names (T<period>) whose 350/400 km/h and 100-300 km/h columns are both
     exported with the reference train."""
@@ -58,7 +83,6 @@ def complete(root: Path) -> bool:
 def grids(root: Path, tmp: Path) -> tuple[Any, Any]:
     """(the reference train's grid, the dashpot train's) on ``one_train_periods``."""
     from research.reproduction.exports import read_slices
-    from research.vehicle.reference_train_compare import case_key, replace_rows
 
     names = one_train_periods(root)
     for grid in ("dashpot", "sourced"):
@@ -175,13 +199,7 @@ def ratios_markdown(comparison: dict[str, Any]) -> str:
 
 
 def _limits(path: Path) -> dict[tuple[str, float, float], dict[str, str]]:
-    import csv
-
-    with path.open(newline="", encoding="utf-8") as f:
-        return {
-            (r["measure"], float(r["period_s"]), float(r["speed_kmh"])): r
-            for r in csv.DictReader(f)
-        }
+    return {(r["measure"], float(r["period_s"]), float(r["speed_kmh"])): r for r in read_rows(path)}
 
 
 def limits_markdown(grid: Path, root: Path) -> str:
